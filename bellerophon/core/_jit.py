@@ -1,7 +1,7 @@
-"""The one decorator for the compiled layer, and where its machine code is cached.
+"""The decorators of the compiled layer, and where its machine code is cached.
 
-``njit`` is numba's with ``cache=True`` (compiled once per machine, loaded from the cache
-after) and ``fastmath=False`` (results must not depend on the machine's instruction set).
+Every kernel compiles with ``fastmath=False`` (results must not depend on the machine's
+instruction set); machine code is cached (compiled once per machine, loaded after).
 ``NUMBA_DISABLE_JIT=1`` runs the identical source as plain Python.
 
 numba decides whether a cached function is stale from its own source file only, so an edit
@@ -10,12 +10,26 @@ is therefore named after a hash of every source the compiled code depends on (``
 and the input types in ``params/types.py``): any edit there starts a fresh cache.
 It lives under ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bellerophon`` (default
 ``~/.cache/bellerophon``).
+
+Two kinds of kernel, because most of the cold compile is not the physics:
+- ``njit_entry``: a kernel that Python calls (the flight loops, the frame conversions that set
+  up a state). numba builds it with a Python-call wrapper, which unboxes every argument (for
+  the packed parameter tuples, hundreds of fields) and caches its machine code, with that of
+  every kernel it calls.
+- ``njit``: a kernel that only other kernels call. It is compiled without the Python-call and
+  C-call wrappers and not cached on its own: its code lives in the cached entry kernels that
+  call it. This cut the cold compile of the launcher and two aircraft from 23.5 s to 17.8 s
+  (``benchmarks/bench_compile.py``, medians of two runs each, 2-core VM): numba's wrappers
+  were a quarter of it. Called from Python anyway (a test, a notebook), it builds and caches
+  a Python-callable twin on the first call (code without a wrapper cannot be called from
+  Python at all). Production code never needs a twin: tests/core/test_entry_kernels.py.
 """
 import hashlib
 import os
 from pathlib import Path
 
 import numba
+from numba.core.registry import CPUDispatcher
 
 _HERE = Path(__file__).resolve().parent
 COMPILED_SOURCES = tuple(sorted(_HERE.glob("*.py"))) + (_HERE.parent / "params" / "types.py",)
@@ -37,7 +51,29 @@ def cache_dir():
 
 
 numba.config.CACHE_DIR = cache_dir()
-njit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+_OPTIONS = dict(fastmath=False, nogil=True, error_model="numpy")
+njit_entry = numba.njit(cache=True, **_OPTIONS)
+
+
+class _KernelOnly(CPUDispatcher):
+    """A dispatcher compiled without wrappers; a call from Python goes to its twin."""
+
+    python_twin = None
+
+    def __call__(self, *args):
+        if self.python_twin is None:
+            self.python_twin = njit_entry(self.py_func)
+        return self.python_twin(*args)
+
+
+def njit(func):
+    """Compile ``func`` for calls from other kernels only (see the module docstring)."""
+    if numba.config.DISABLE_JIT:
+        return func
+    return _KernelOnly(py_func=func, locals={}, targetoptions=dict(
+        nopython=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, **_OPTIONS))
+
+
 njit_inline = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
 """For the few-line table lookups (core/table.py) that take the table pool array: inlined into
 their callers by numba, so that no call passes (and reference-counts) the array, which made

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..constants import G0
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .aircraft_aero import air_angles, aircraft_aero_b
 from .atmosphere import atmosphere
 from .dynamics import air_data, air_velocity_eci, geodetic_position, rate_derivative_ixz
@@ -103,7 +103,7 @@ def _forces(x, v_air_b, w_b, alpha_dot, density, aircraft):
     return add3(f_aero, f_eng), add3(m_aero, m_eng), thrust, flow
 
 
-@njit
+@njit_entry
 def evaluate_aircraft(t, x, aircraft, core):
     """Every model at (t, x): an :class:`AircraftLoads`.
 
@@ -131,7 +131,7 @@ def evaluate_aircraft(t, x, aircraft, core):
                          speed / a_sound, -force_b[2] / (m * G0), lat, lon, alt, theta, temperature, pressure, density)
 
 
-@njit
+@njit_entry
 def rhs_aircraft(t, x, u, aircraft, core, dx):
     """dx = f(t, x, u) of an aircraft; returns the :class:`AircraftLoads`."""
     out = evaluate_aircraft(t, x, aircraft, core)
@@ -186,7 +186,7 @@ def _height_and_climb(t, x, core):
     return alt, -_ned_velocity(r_eci, (x[V_ECI], x[V_ECI + 1], x[V_ECI + 2]), lat, lon, theta)[2]
 
 
-@njit
+@njit_entry
 def pilot_tick(t, dt, x, u, aircraft, core):
     """Servo commands at t -> u[U_CTRL:]: pilot table (held) + trim, plus the altitude hold's
     Δδe = k_h (h − h_ref) + k_ḣ ḣ + k_i ∫(h − h_ref) dt on the elevator, clipped to the position
@@ -249,7 +249,7 @@ class AircraftLogRow(NamedTuple):
 N_AIRCRAFT_LOG = len(AircraftLogRow._fields)
 
 
-@njit
+@njit_entry
 def write_aircraft_row(log, row, t, x, u, aircraft, core):
     """Store the :class:`AircraftLogRow` of state x at time t in ``log[row]``."""
     out = evaluate_aircraft(t, x, aircraft, core)
@@ -287,7 +287,7 @@ A_MAX_LOAD, A_MIN_LOAD, A_MAX_ALPHA, A_MAX_BETA, A_MIN_AIRSPEED, A_MAX_AIRSPEED,
 N_AIRCRAFT_STATS = 8
 
 
-@njit
+@njit_entry
 def fly_aircraft(x, u, stats, log, n_logged, t0, tick0, max_steps, phase, aircraft, core):
     """Fly an aircraft from tick ``tick0`` of t_k = t0 + k·phase.tick to ``phase.t_end``, like
     :func:`bellerophon.core.integrate.fly_phase` (slices, full log, impact, non-finite state):

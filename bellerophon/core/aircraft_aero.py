@@ -29,7 +29,7 @@ Controls δ = (elevator or stabiliser, aileron, rudder) [rad]. Returns (force_b,
 """
 import math
 
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .model_ids import AERO_DERIVATIVES, AERO_MODELS, AERO_RCAM
 
 MODELS = AERO_MODELS
@@ -129,7 +129,7 @@ def rcam_model(v_air_b, w_b, density, delta, aero):
     return force_b, (m_ac[0] + transfer[0], m_ac[1] + transfer[1], m_ac[2] + transfer[2])
 
 
-@njit
+@njit_entry
 def aircraft_aero_b(v_air_b, w_b, alpha_dot, density, delta, aero):
     """Force and moment about the CG, body axes, of the vehicle's aerodynamic model."""
     if aero.model == AERO_RCAM:

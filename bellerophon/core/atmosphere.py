@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from ..constants import G0, US76_GAMMA, US76_M0, US76_P0, US76_R0, US76_R_STAR
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .model_ids import ATMOSPHERE_COESA_MATLAB, ATMOSPHERE_MODELS, ATMOSPHERE_USSA1976
 from .vec import segment
 
@@ -239,7 +239,7 @@ def _upper_temperature(z):
     return T_INF - (T_INF - T_10) * math.exp(-LAMBDA * xi)
 
 
-@njit
+@njit_entry
 def atmosphere(z, model):
     """US76 state at geometric (geodetic) height z [m] for model code 0 or 1.
 

@@ -64,7 +64,7 @@ import math
 from typing import NamedTuple
 
 from ..constants import MU_EARTH, OMEGA_EARTH, WGS84_A
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .atmosphere import atmosphere
 from .dynamics import wind_ecef
 from .earth import GRAVITY_NONE, ecef_velocity, ecef_to_geodetic, eci_to_ecef_position, geodetic_frame, gravity
@@ -262,7 +262,7 @@ def _finite(r, v):
             and math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2]))
 
 
-@njit
+@njit_entry
 def fly_to_impact(t0, r0, v0, mass, drag_area, accuracy, max_time, env, data):
     """Fly a body released at (t0, r0, v0) [s, m, m/s, ECI] to the ground.
 

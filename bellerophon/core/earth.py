@@ -22,7 +22,7 @@ Units: SI — m, m/s, rad, rad/s, m/s². Sources: docs/model.md §2.2 (geodetic 
 import math
 
 from ..constants import J2_EARTH, MU_EARTH, OMEGA_EARTH, WGS84_A, WGS84_B, WGS84_E2, WGS84_EP2, WGS84_F
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .model_ids import (FLAT_EARTH_GRAVITY, GRAVITY_CONSTANT, GRAVITY_J2, GRAVITY_MODELS,  # noqa: F401 (re-exported)
                         GRAVITY_NONE, GRAVITY_NORMAL, GRAVITY_POINT)
 from .vec import mat_t_vec, mat_vec, norm3, rot3
@@ -58,7 +58,7 @@ def normal_gravity(lat, h):
                     + 3.0 / (WGS84_A * WGS84_A) * h * h)
 
 
-@njit
+@njit_entry
 def geodetic_to_ecef(lat, lon, h):
     """ECEF position [m] of geodetic latitude, longitude [rad] and height h [m] (docs/model.md §2.2)."""
     n = prime_vertical_radius(lat)
@@ -67,7 +67,7 @@ def geodetic_to_ecef(lat, lon, h):
             (n * (1.0 - WGS84_E2) + h) * math.sin(lat))
 
 
-@njit
+@njit_entry
 def ecef_to_geodetic(r_ecef):
     """(lat [rad], lon [rad], h [m]) of an ECEF position by Bowring's iteration (docs/model.md §2.3).
 
@@ -118,7 +118,7 @@ def geodetic_frame(r_ecef):
     return ned_rows(sl, cl, y / p, x / p), h
 
 
-@njit
+@njit_entry
 def dcm_ecef2ned(lat, lon):
     """C_e2n = C_NE(φ, λ) = R2(−φ − π/2) R3(λ), rows N, E, D in ECEF (docs/model.md §2.4)."""
     return ned_rows(math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon))
@@ -132,39 +132,39 @@ def ned_rows(sp, cp, sl, cl):
             (-cp * cl, -cp * sl, -sp))
 
 
-@njit
+@njit_entry
 def dcm_eci2ecef(theta):
     """C_i2e = R3(θ), θ the Greenwich angle [rad] (docs/model.md §2.5)."""
     return rot3(theta)
 
 
-@njit
+@njit_entry
 def eci_to_ecef_position(r_eci, theta):
     """r_ecef = C_i2e r_eci [m] (docs/model.md §2.5)."""
     return mat_vec(rot3(theta), r_eci)
 
 
-@njit
+@njit_entry
 def ecef_to_eci_position(r_ecef, theta):
     """r_eci = C_i2eᵀ r_ecef [m] (docs/model.md §2.5)."""
     return mat_t_vec(rot3(theta), r_ecef)
 
 
-@njit
+@njit_entry
 def ecef_velocity(r_eci, v_eci, theta):
     """Earth-relative velocity, ECEF axes: v_ecef = C_i2e (v_eci − w_e × r_eci) [m/s] (docs/model.md §2.5)."""
     return mat_vec(rot3(theta), (v_eci[0] + OMEGA_EARTH * r_eci[1], v_eci[1] - OMEGA_EARTH * r_eci[0],
                                  v_eci[2]))
 
 
-@njit
+@njit_entry
 def eci_velocity(r_ecef, v_ecef, theta):
     """Inertial velocity, ECI axes: v_eci = C_i2eᵀ (v_ecef + w_e × r_ecef) [m/s] (docs/model.md §2.5)."""
     return mat_t_vec(rot3(theta), (v_ecef[0] - OMEGA_EARTH * r_ecef[1], v_ecef[1] + OMEGA_EARTH * r_ecef[0],
                                    v_ecef[2]))
 
 
-@njit
+@njit_entry
 def transport_rate_ned(lat, h, v_north, v_east):
     """w_ne_n, rate of NED wrt ECEF in NED axes [rad/s] (docs/model.md §2.4).
 
@@ -197,7 +197,7 @@ def gravity_j2(r):
     return kxy * r[0], kxy * r[1], (k0 - k * (3.0 - zeta)) * r[2]
 
 
-@njit
+@njit_entry
 def gravity(r, model):
     """Gravitational acceleration [m/s²] by model code (docs/model.md §4): GRAVITY_POINT,
     GRAVITY_J2, or GRAVITY_NONE (zero: for verification cases such as thrust-only flight)."""

@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..constants import MU_EARTH
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .autopilot import integrate_error, sliding_mode_moment_b
 from .atmosphere import atmosphere
 from .dynamics import geodetic_position, nozzle_deflection, rhs
@@ -40,7 +40,7 @@ from .tvc import gimbal_command, nutation_precession
 from .vec import mat_vec
 
 
-@njit
+@njit_entry
 def rk4_step(t, x, h, u, phase, stage, core, k1, k2, k3, k4, tmp):
     """One classical RK4 step of length h, in place on x; k1..k4, tmp are scratch arrays.
 
@@ -57,7 +57,7 @@ def rk4_step(t, x, h, u, phase, stage, core, k1, k2, k3, k4, tmp):
     return out
 
 
-@njit
+@njit_entry
 def gnc_tick(t, x, u, h, phase, stage, core):
     """Navigation (truth) -> steering -> autopilot -> allocation; writes the held command u and
     updates the autopilot integral (``u[U_INTEGRAL:]``) over the tick length h [s].
@@ -119,7 +119,7 @@ def gnc_tick(t, x, u, h, phase, stage, core):
     return pointing, saturated, pitch_cmd, yaw_cmd, moment_b, alt
 
 
-@njit
+@njit_entry
 def fly_phase(x, u, stats, log, n_logged, t0, tick0, max_steps, phase, stage, core):
     """Fly one phase from tick ``tick0`` of the grid t_k = t0 + k·phase.tick; x, u, log and stats
     are updated in place.

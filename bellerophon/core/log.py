@@ -8,7 +8,7 @@ import math
 from typing import NamedTuple
 
 from ..constants import G0
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .dynamics import air_data, evaluate, nozzle_deflection
 from .earth import dcm_ecef2ned, dcm_eci2ecef, ecef_velocity, eci_to_ecef_position
 from .state import MASS, Q_B2I, R_ECI, U_TVC_Y, U_TVC_Z, V_ECI, W_BI_B
@@ -65,7 +65,7 @@ class LogRow(NamedTuple):
 N_LOG = len(LogRow._fields)
 
 
-@njit
+@njit_entry
 def write_log_row(log, row, t, x, u, phase, stage, core, pointing, pitch_cmd, yaw_cmd, moment_b):
     """Store the :class:`LogRow` of state x at time t in ``log[row]``."""
     r_eci = (x[R_ECI], x[R_ECI + 1], x[R_ECI + 2])

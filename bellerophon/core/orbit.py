@@ -23,7 +23,7 @@ Engineering Students*, ch. 3).
 """
 import math
 
-from ._jit import njit
+from ._jit import njit, njit_entry
 from .vec import cross3, dot3, norm3, scale3, sub3
 
 TWO_PI = 2.0 * math.pi
@@ -37,7 +37,7 @@ def _angle(h, u, w):
     return math.atan2(dot3(h, cross3(u, w)), norm3(h) * dot3(u, w)) % TWO_PI
 
 
-@njit
+@njit_entry
 def orbit_elements(r_eci, v_eci, mu):
     """Classical elements of the osculating conic (docs/model.md §9).
 

@@ -7,20 +7,20 @@ components to ECI components, and ``dcm_from_quat(q_b2i)`` is the passive DCM ``
 """
 import math
 
-from ._jit import njit
+from ._jit import njit, njit_entry
 
 
-@njit
+@njit_entry
 def add3(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@njit
+@njit_entry
 def sub3(a, b):
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-@njit
+@njit_entry
 def scale3(s, a):
     return (s * a[0], s * a[1], s * a[2])
 
@@ -30,12 +30,12 @@ def dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit
+@njit_entry
 def cross3(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit
+@njit_entry
 def norm3(a):
     return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
@@ -46,13 +46,13 @@ def unit3(a):
     return (a[0] / n, a[1] / n, a[2] / n)
 
 
-@njit
+@njit_entry
 def mat_vec(m, v):
     """m @ v for a 3x3 matrix given as a tuple of three row tuples."""
     return (dot3(m[0], v), dot3(m[1], v), dot3(m[2], v))
 
 
-@njit
+@njit_entry
 def mat_t_vec(m, v):
     """m.T @ v for a 3x3 matrix given as a tuple of three row tuples."""
     return (m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
@@ -66,7 +66,7 @@ def transpose3(m):
     return ((m[0][0], m[1][0], m[2][0]), (m[0][1], m[1][1], m[2][1]), (m[0][2], m[1][2], m[2][2]))
 
 
-@njit
+@njit_entry
 def mat_mul(a, b):
     """a @ b for 3x3 matrices given as tuples of row tuples."""
     bt = transpose3(b)
@@ -75,7 +75,7 @@ def mat_mul(a, b):
             (dot3(a[2], bt[0]), dot3(a[2], bt[1]), dot3(a[2], bt[2])))
 
 
-@njit
+@njit_entry
 def quat_mul(a, b):
     """Hamilton product a ⊗ b = [a0 b0 − a·b, a0 b + b0 a + a × b]."""
     return (a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
@@ -84,18 +84,18 @@ def quat_mul(a, b):
             a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0])
 
 
-@njit
+@njit_entry
 def quat_conj(q):
     return (q[0], -q[1], -q[2], -q[3])
 
 
-@njit
+@njit_entry
 def quat_normalize(q):
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
-@njit
+@njit_entry
 def quat_rotate(q, v):
     """Active rotation q ⊗ [0, v] ⊗ q*: body components -> ECI components for q_b2i."""
     t = quat_mul(quat_mul(q, (0.0, v[0], v[1], v[2])), quat_conj(q))
@@ -112,7 +112,7 @@ def quat_rate(q, w):
             0.5 * (q[0] * r + q[1] * qq - q[2] * p))
 
 
-@njit
+@njit_entry
 def dcm_from_quat(q):
     """C(q) of docs/model.md eq. 1.7; for q_b2i this is C_i2b (v_b = C v_eci)."""
     q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
@@ -121,7 +121,7 @@ def dcm_from_quat(q):
             (2.0 * (q1 * q3 + q0 * q2), 2.0 * (q2 * q3 - q0 * q1), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3))
 
 
-@njit
+@njit_entry
 def quat_from_dcm(c):
     """Inverse of :func:`dcm_from_quat` by Shepperd's largest-pivot method; returns q0 >= 0."""
     tr = c[0][0] + c[1][1] + c[2][2]
@@ -154,7 +154,7 @@ def rot3(a):
     return ((c, s, 0.0), (-s, c, 0.0), (0.0, 0.0, 1.0))
 
 
-@njit
+@njit_entry
 def dcm_from_euler321(roll, pitch, yaw):
     """C = R1(roll) R2(pitch) R3(yaw): the 3-2-1 sequence, closed form of docs/model.md §1.6."""
     cf, sf = math.cos(roll), math.sin(roll)

@@ -155,7 +155,9 @@ def test_long_aero_table_reuses_the_compiled_flight_loop(ideal):
     rows) in the aerodynamics kernel and in the whole flight loop compile nothing new. The
     1000-row table flies the first five ticks as B1's does, to 1e-9 relative: at the Mach
     numbers of these ticks (< 0.1, inside B1's first segment 0–0.6) the resampled table is
-    the same linear function up to rounding, so the loop really read the new table's rows."""
+    the same linear function up to rounding, so the loop really read the new table's rows.
+    (``aero_force_torque_b`` is a kernel-only kernel: this test's Python calls reach its
+    Python-callable twin, see ``core/_jit.py``.)"""
     flight = ideal.flight
     phase = Phase(kind=POWERED, stage=1, t_ignition=0.0, t_end=1.0, tick=flight.tick_powered,
                   steps_per_tick=flight.steps_per_tick, apoapsis_lead=-1.0, log_every=1)
@@ -168,7 +170,7 @@ def test_long_aero_table_reuses_the_compiled_flight_loop(ideal):
         assert status == SLICE_END
         runs.append(x)
         if len(runs) == 1:
-            sigs = {fn: list(fn.signatures) for fn in (aero_force_torque_b, fly_phase)}
+            sigs = {fn: list(fn.signatures) for fn in (aero_force_torque_b.python_twin, fly_phase)}
     for fn, before in sigs.items():
         assert list(fn.signatures) == before and len(before) == 1, fn
     np.testing.assert_allclose(runs[2], runs[0], rtol=1e-9, atol=0.0)
