@@ -179,3 +179,19 @@ def test_the_in_flight_marker_holds_the_last_run_only(tmp_path):
     path.unlink()
     Marker(tmp_path).set(5)
     assert path.read_text() == "5\n" and crashed(tmp_path) == {}          # this process is alive
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_the_resource_tracker_of_a_stopped_pool_writes_nothing_to_stderr(quiet):
+    """The teardown race the command line hides (backends.quiet_resource_tracker): a semaphore
+    registered with loky's resource tracker but already gone when the tracker exits. Without the
+    filter the tracker writes its two warnings to the command's stderr; with it, nothing."""
+    code = (f"from bellerophon.montecarlo import backends\nif {quiet}: backends.quiet_resource_tracker()\n"
+            "from joblib.externals.loky.backend import resource_tracker\nresource_tracker.ensure_running()\n"
+            "resource_tracker.register('/bellerophon-test-gone', 'semlock')\n")
+    # the tracker outlives the parent for a moment; its stderr is the pipe, so run() waits for it
+    err = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, check=True,
+                         timeout=60).stderr
+    assert (err == "") == quiet, err
+    if not quiet:
+        assert "leaked semlock" in err and "FileNotFoundError" in err

@@ -72,6 +72,25 @@ _PRESTARTED = []
 """The pending results of :func:`prestart`'s calls (consumed when the loky pool opens)."""
 
 
+_TRACKER_QUIET = "ignore:resource_tracker:UserWarning"
+"""A ``PYTHONWARNINGS`` entry for loky's resource-tracker process (see :func:`quiet_resource_tracker`)."""
+
+
+def quiet_resource_tracker():
+    """Keep loky's resource tracker from writing to this command's stderr.
+
+    When a command ends, its pool's workers are stopped (:func:`bellerophon.cli.entry`); a worker
+    stopped while it held a semaphore leaves the tracker a registration for a semaphore the parent
+    has already removed, and the tracker, a separate process that outlives the command by a moment,
+    prints two warnings about it ("leaked semlock objects", "FileNotFoundError") under the
+    command's own last line. Nothing is left behind: the tracker unlinks whatever remains. The
+    tracker and the workers inherit this process's environment, so the filter goes there, before
+    the first pool starts."""
+    filters = os.environ.get("PYTHONWARNINGS", "")
+    if _TRACKER_QUIET not in filters.split(","):
+        os.environ["PYTHONWARNINGS"] = ",".join(f for f in (filters, _TRACKER_QUIET) if f)
+
+
 def prestart(kind, jobs, scheduler=None):
     """Start the local worker processes of a command about to run ``--backend kind --jobs jobs``,
     each importing the flight code (:func:`bellerophon.montecarlo.worker.preload`), before this
@@ -86,6 +105,7 @@ def prestart(kind, jobs, scheduler=None):
 
     from bellerophon.montecarlo.worker import preload
 
+    quiet_resource_tracker()
     _PRESTARTED.append(Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered", batch_size=1)(
         delayed(preload)() for _ in range(workers)))
 
@@ -130,6 +150,7 @@ class Loky:
         from bellerophon.montecarlo.worker import warm_worker
 
         self.workers = workers
+        quiet_resource_tracker()
         join_prestart()                         # the workers are up and have imported the flight code
         self._warming = Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered", batch_size=1)(
             delayed(warm_worker)(vehicle, opts) for _ in range(workers))
