@@ -195,3 +195,14 @@ def test_the_resource_tracker_of_a_stopped_pool_writes_nothing_to_stderr(quiet):
     assert (err == "") == quiet, err
     if not quiet:
         assert "leaked semlock" in err and "FileNotFoundError" in err
+
+
+def test_a_campaign_on_local_workers_does_not_compile_or_load_numba_in_its_parent(tmp_path):
+    """The parent of a ``--jobs 2`` campaign reads, samples, dispatches and writes; the flights,
+    and with them numba and the compiled core (0.4 s to import), live in the workers only."""
+    code = ("import sys; from bellerophon.cli import main; "
+            f"status = main(['montecarlo', '--campaign', {str(SMALL)!r}, '-n', '4', '--jobs', '2', '--dof', '3', "
+            f"'--out', {str(tmp_path / 'mc')!r}]); "
+            "print(status, ' '.join(m for m in ('numba', 'bellerophon.flight.simulate') if m in sys.modules))")
+    status, *loaded = _python(code).decode().split("\n")[-2].split(" ")
+    assert status in ("0", "1") and loaded == [""]

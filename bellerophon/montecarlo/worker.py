@@ -78,6 +78,8 @@ def accepts_dof(flight):
     """Whether the flight function ``flight`` (None: run_flight) takes a ``dof`` keyword."""
     import inspect
 
+    if flight is None:          # run_flight does; a campaign's parent need not import the flight stack to know
+        return True
     try:
         params = inspect.signature(flight_function(flight)).parameters.values()
     except (TypeError, ValueError):
