@@ -55,7 +55,7 @@ SECTIONS = {
             "boundary_layer_rad_per_s": GAIN, "integral_gain_per_s2": INTEGRAL_GAIN},
     "simulation": {
         "gnc_rate_powered_Hz": RATE, "gnc_rate_coast_Hz": RATE, "gnc_rate_vacuum_coast_Hz": RATE,
-        "point_mass_rate_powered_Hz": RATE, "point_mass_rate_coast_Hz": RATE,
+        "point_mass_rate_powered_Hz": RATE, "point_mass_rate_coast_Hz": Num(0.01, 10000.0),
         "steps_per_tick_count": Num(1, 100, integer=True), "max_flight_time_s": Num(1.0, 1e6),
         "loss_of_control_deg": Num(0.0, 180.0, lo_open=True), "orbit_min_periapsis_alt_km": Num(0.0, 1e5),
         "jet_damping_mode": choice("on", "off"), "mdot_momentum_term_mode": choice("none", "mathworks"),
