@@ -60,10 +60,10 @@ class _KernelOnly(CPUDispatcher):
 
     python_twin = None
 
-    def __call__(self, *args):
+    def __call__(self, *args, **kwargs):
         if self.python_twin is None:
             self.python_twin = njit_entry(self.py_func)
-        return self.python_twin(*args)
+        return self.python_twin(*args, **kwargs)
 
 
 def njit(func):
@@ -74,7 +74,7 @@ def njit(func):
         nopython=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, **_OPTIONS))
 
 
-njit_inline = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")
+njit_inline = numba.njit(cache=True, inline="always", **_OPTIONS)
 """For the few-line table lookups (core/table.py) that take the table pool array: inlined into
 their callers by numba, so that no call passes (and reference-counts) the array, which made
 a lookup ten times slower than the arithmetic it does."""
