@@ -4,6 +4,7 @@ distribution is one class), and what a worker process and the command line load:
 a chunk (sent as plain data, the vehicle with its tables) without pandas or pyarrow, the command
 line parses its arguments without numba, pandas or scipy."""
 import json
+import os
 import pickle
 import shutil
 import subprocess
@@ -189,9 +190,11 @@ def test_the_resource_tracker_of_a_stopped_pool_writes_nothing_to_stderr(quiet):
     code = (f"from bellerophon.montecarlo import backends\nif {quiet}: backends.quiet_resource_tracker()\n"
             "from joblib.externals.loky.backend import resource_tracker\nresource_tracker.ensure_running()\n"
             "resource_tracker.register('/bellerophon-test-gone', 'semlock')\n")
-    # the tracker outlives the parent for a moment; its stderr is the pipe, so run() waits for it
+    # the tracker outlives the parent for a moment; its stderr is the pipe, so run() waits for it.
+    # Any campaign this test process ran has set the filter in its environment: start without it.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONWARNINGS"}
     err = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, check=True,
-                         timeout=60).stderr
+                         timeout=60, env=env).stderr
     assert (err == "") == quiet, err
     if not quiet:
         assert "leaked semlock" in err and "FileNotFoundError" in err
