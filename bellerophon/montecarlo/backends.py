@@ -79,13 +79,13 @@ _TRACKER_QUIET = "ignore:resource_tracker:UserWarning"
 def quiet_resource_tracker():
     """Keep loky's resource tracker from writing to this command's stderr.
 
-    When a command ends, its pool's workers are stopped (:func:`bellerophon.cli.entry`); a worker
-    stopped while it held a semaphore leaves the tracker a registration for a semaphore the parent
-    has already removed, and the tracker, a separate process that outlives the command by a moment,
-    prints two warnings about it ("leaked semlock objects", "FileNotFoundError") under the
-    command's own last line. Nothing is left behind: the tracker unlinks whatever remains. The
-    tracker and the workers inherit this process's environment, so the filter goes there, before
-    the first pool starts."""
+    When a command ends, its pool's workers are stopped (:func:`bellerophon.cli.entry`). Now and
+    then (seen once in a full test run, on a loaded machine) the tracker, a separate process that
+    outlives the command by a moment, then finds a semaphore still registered that is already
+    gone, and prints two warnings about it ("leaked semlock objects", "FileNotFoundError") under
+    the command's own last line. Nothing is left behind: the tracker unlinks whatever remains.
+    The tracker and the workers inherit this process's environment, so the filter goes there,
+    before the first pool starts."""
     filters = os.environ.get("PYTHONWARNINGS", "")
     if _TRACKER_QUIET not in filters.split(","):
         os.environ["PYTHONWARNINGS"] = ",".join(f for f in (filters, _TRACKER_QUIET) if f)

@@ -45,7 +45,7 @@ def test_production_calls_no_kernel_only_kernel_from_python():
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="kernel kinds exist only with the JIT")
-def test_kernel_only_kernel_called_from_python_gives_the_same_answer():
+def test_kernel_only_kernel_called_from_python_gives_the_exact_answer():
     from bellerophon.core.vec import dot3, unit3
 
     assert isinstance(unit3, _jit._KernelOnly) and isinstance(dot3, _jit._KernelOnly)
