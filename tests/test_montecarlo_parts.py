@@ -209,3 +209,14 @@ def test_a_campaign_on_local_workers_does_not_compile_or_load_numba_in_its_paren
             "print(status, ' '.join(m for m in ('numba', 'bellerophon.flight.simulate') if m in sys.modules))")
     status, *loaded = _python(code).decode().split("\n")[-2].split(" ")
     assert status in ("0", "1") and loaded == [""]
+
+
+@pytest.mark.parametrize("argv", [["montecarlo", "-n", "abc"], ["montecarlo", "--dof", "4"],
+                                  ["sweep", "--param", "stage1.isp_vac_s=270:290:3", "--dof", "5"]])
+def test_a_flag_that_does_not_parse_is_refused_before_any_worker_starts(argv):
+    """The workers start first (to import while the campaign loads), and a refusal then waits for
+    them (about a second); a flag that does not parse is refused before that."""
+    code = ("import sys; from bellerophon.cli import main; "
+            f"status = main({argv!r}); "
+            "print(status, 'joblib.externals.loky.reusable_executor' in sys.modules)")
+    assert _python(code).decode().split() == ["2", "False"]

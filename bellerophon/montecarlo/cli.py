@@ -149,6 +149,8 @@ def command(args):
 
         return run_campaign(load_campaign(resolve_campaign(args.campaign)), options)
 
+    runs_count(args.n)                   # a flag that does not even parse is refused before any worker starts
+    dof(getattr(args, "dof", "6"))
     table, status = _guarded(args, run)
     if status is not None:
         return status
@@ -176,6 +178,7 @@ def sweep_command(args):
         plots = check_plots(args.plot, campaign.vehicle.n_stages)
         return run_sweep(campaign, plots, options)
 
+    dof(args.dof)                        # refused before any worker starts
     table, status = _guarded(args, run)
     if status is not None:
         return status
