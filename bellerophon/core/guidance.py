@@ -10,7 +10,9 @@ the transport rate, so that the commanded attitude turns with the local horizont
 Heading reference (§10.1): ``HEADING_LOCAL`` reads ψ_c from the table (measured from the north
 of the current sub-point); ``HEADING_LAUNCH_PLANE`` keeps body x in the inertially fixed plane
 through the launch point with the table's initial azimuth (normal ``plane_normal_eci``), as real
-ascent guidance does; ψ̇ is neglected (|ψ̇| ≈ 1e-4 rad/s).
+ascent guidance does; its heading rate ψ̇ (up to ≈ 6e-4 rad/s in the upper stages) follows from
+the vehicle's motion (:func:`_launch_plane_heading`). The command is held over a tick, so the
+table's rates are its mean rates over that tick (:func:`steering_command`).
 
 Closed loop (§10.2, per stage ``steering_mode = "linear_tangent"``): in a burn, the
 linear-tangent thrust direction of :mod:`.linear_tangent` is solved again every
@@ -28,7 +30,7 @@ from .orbit import orbit_elements
 from .state import (U_GUIDE_AIM_RADIUS, U_GUIDE_AIM_STAGE, U_GUIDE_LAMBDA, U_GUIDE_LAMBDA_DOT, U_GUIDE_STAGE,
                     U_GUIDE_T_LAMBDA, U_GUIDE_T_SOLVED)
 from .table import interp, slope
-from .vec import add3, cross3, dcm_from_euler321, mat_mul, mat_vec, quat_from_dcm, unit3
+from .vec import add3, cross3, dcm_from_euler321, dot3, mat_mul, mat_t_vec, mat_vec, norm3, quat_from_dcm, sub3, unit3
 
 HEADING_LAUNCH_PLANE = 0
 HEADING_LOCAL = 1
@@ -39,30 +41,61 @@ STEER_COAST_APOAPSIS = 2     # linear tangent (constant direction), the next coa
 
 
 @njit
-def steering_command(t, r_eci, v_ecef_n, lat, alt, c_e2n, theta, guidance, data):
-    """Desired attitude and rate at time t.
+def steering_command(t, h, r_eci, v_ecef_n, lat, alt, c_e2n, theta, guidance, data):
+    """Desired attitude at time t, and its rate over the tick [t, t + h] that the command is held.
 
     ``guidance``: :class:`~bellerophon.params.types.Guidance` (its steering table lives in ``data``).
     ``v_ecef_n``: Earth-relative velocity in NED [m/s]; ``c_e2n``: the local NED frame at the
     geodetic latitude ``lat``; ``theta``: Greenwich angle [rad].
+    The table's rates are its mean rates over the tick, (θ(t + h) − θ(t))/h: exact between
+    knots, and a tick that starts on a knot (or a rounding error before one) turns at the rate it
+    flies, not at the segment's before.
     Returns (q_d2i, w_di_d, pitch_cmd, yaw_cmd).
     """
     tab = guidance.steering_table
     pitch = interp(t, data, tab, 1)
-    pitch_rate = slope(t, data, tab, 1)
+    pitch_rate = _mean_rate(t, h, data, tab, 1)
     c_i2n = mat_mul(c_e2n, dcm_eci2ecef(theta))
-    if guidance.heading_reference == HEADING_LOCAL:
-        yaw = interp(t, data, tab, 2)
-    else:
-        plane_n = guidance.plane_normal_eci
-        downrange_n = mat_vec(c_i2n, cross3(plane_n, unit3(r_eci)))
-        yaw = math.atan2(downrange_n[1], downrange_n[0])
-    c_n2d = dcm_from_euler321(0.0, pitch, yaw)
-    q_d2i = quat_from_dcm(mat_mul(c_n2d, c_i2n))
     w_ni_n = add3(transport_rate_ned(lat, alt, v_ecef_n[0], v_ecef_n[1]),
                   mat_vec(c_e2n, (0.0, 0.0, OMEGA_EARTH)))
-    w_di_d = add3((0.0, pitch_rate, 0.0), mat_vec(c_n2d, w_ni_n))
+    if guidance.heading_reference == HEADING_LOCAL:
+        yaw = interp(t, data, tab, 2)
+        yaw_rate = _mean_rate(t, h, data, tab, 2)
+    else:
+        yaw, yaw_rate = _launch_plane_heading(r_eci, v_ecef_n, c_i2n, w_ni_n, guidance.plane_normal_eci)
+    c_n2d = dcm_from_euler321(0.0, pitch, yaw)
+    q_d2i = quat_from_dcm(mat_mul(c_n2d, c_i2n))
+    w_dn_d = (-yaw_rate * math.sin(pitch), pitch_rate, yaw_rate * math.cos(pitch))
+    w_di_d = add3(w_dn_d, mat_vec(c_n2d, w_ni_n))
     return q_d2i, w_di_d, pitch, yaw
+
+
+@njit
+def _mean_rate(t, h, data, tab, c):
+    """Mean rate of column c of ``tab`` over [t, t + h] (its slope at t when h = 0)."""
+    if h <= 0.0:
+        return slope(t, data, tab, c)
+    return (interp(t + h, data, tab, c) - interp(t, data, tab, c)) / h
+
+
+@njit
+def _launch_plane_heading(r_eci, v_ecef_n, c_i2n, w_ni_n, plane_n):
+    """Heading ψ [rad] of the downrange direction d = n × r̂ of the inertially fixed launch plane
+    (normal ``plane_n``, ECI) at r_eci, and its rate ψ̇ [rad/s].
+
+    With d_n = C_i2n d: ḋ_n = C_i2n (n × dr̂/dt) − ω_ni_n × d_n (the NED frame turns at ω_ni),
+    dr̂/dt = (v − (r̂·v) r̂)/|r| with the inertial velocity v = C_i2n^T v_n + ω_e × r, and
+    ψ̇ = (d_N ḋ_E − d_E ḋ_N)/(d_N² + d_E²)."""
+    r, r_hat = norm3(r_eci), unit3(r_eci)
+    d_n = mat_vec(c_i2n, cross3(plane_n, r_hat))
+    v_eci = add3(mat_t_vec(c_i2n, v_ecef_n), (-OMEGA_EARTH * r_eci[1], OMEGA_EARTH * r_eci[0], 0.0))
+    radial = dot3(r_hat, v_eci)
+    r_hat_dot = ((v_eci[0] - radial * r_hat[0]) / r, (v_eci[1] - radial * r_hat[1]) / r,
+                 (v_eci[2] - radial * r_hat[2]) / r)
+    turn = cross3(w_ni_n, d_n)
+    dd_n = sub3(mat_vec(c_i2n, cross3(plane_n, r_hat_dot)), turn)
+    yaw_rate = (d_n[0] * dd_n[1] - d_n[1] * dd_n[0]) / (d_n[0] * d_n[0] + d_n[1] * d_n[1])
+    return math.atan2(d_n[1], d_n[0]), yaw_rate
 
 
 @njit

@@ -88,7 +88,7 @@ def gnc_tick(t, x, u, h, phase, stage, core):
     if guided:
         q_d2i, w_di_d, pitch_cmd, yaw_cmd = pointing_command(i_f, rate_i, c_e2n, theta)
     else:
-        q_d2i, w_di_d, pitch_cmd, yaw_cmd = steering_command(t, r_eci, v_ecef_n, lat, alt, c_e2n, theta,
+        q_d2i, w_di_d, pitch_cmd, yaw_cmd = steering_command(t, h, r_eci, v_ecef_n, lat, alt, c_e2n, theta,
                                                              core.guidance, core.data)
     if phase.point_mass:         # 3DOF: the body takes the commanded attitude and rate at the tick
         for i in range(4):

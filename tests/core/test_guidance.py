@@ -8,8 +8,8 @@ Independent references written in this file: the WGS84 geodetic -> ECEF formula 
 basis (rows N, E, D in ECEF) of docs/model.md §2.2/§2.4, R3(θ) for ECI -> ECEF (§2.5), scipy's
 Rotation for the quaternion, and a central difference of the commanded attitude for the
 commanded rate. The commanded frame D has body x at pitch θ_c above the local horizontal and
-heading ψ_c, and no roll (its y axis horizontal); its rate wrt ECI is the table's pitch rate
-plus the rotation of the local NED frame (Earth rate and transport rate), with ψ̇ neglected.
+heading ψ_c, and no roll (its y axis horizontal); its rate wrt ECI is the table's pitch and
+heading rates plus the rotation of the local NED frame (Earth rate and transport rate).
 """
 import math
 
@@ -58,12 +58,13 @@ def _tup(m):
     return tuple(tuple(float(v) for v in row) for row in m)
 
 
-def _command(t, lat, lon, h, theta, guidance, data, v_ecef_n=(0.0, 0.0, 0.0)):
-    """steering_command at a geodetic point; returns (q_d2i, w_di_d, pitch, yaw) and C_i2n."""
+def _command(t, lat, lon, h, theta, guidance, data, v_ecef_n=(0.0, 0.0, 0.0), tick=0.0):
+    """steering_command at a geodetic point, held over ``tick`` seconds (0: the instantaneous
+    rate); returns (q_d2i, w_di_d, pitch, yaw) and C_i2n."""
     c_e2n = _c_e2n(lat, lon)
     r_eci = _c_i2e(theta).T @ _ecef(lat, lon, h)
-    out = steering_command(float(t), tuple(float(v) for v in r_eci), tuple(float(v) for v in v_ecef_n), lat, h,
-                           _tup(c_e2n), theta, guidance, data)
+    out = steering_command(float(t), float(tick), tuple(float(v) for v in r_eci), tuple(float(v) for v in v_ecef_n),
+                           lat, h, _tup(c_e2n), theta, guidance, data)
     return out, c_e2n @ _c_i2e(theta), r_eci
 
 
@@ -190,3 +191,50 @@ def test_commanded_rate_includes_the_transport_rate():
     np.testing.assert_allclose(w, _rate_by_difference(lambda s: at(s)[0][0], t), rtol=0.0, atol=1e-9)
     still = np.array(_command(t, LAT, LON, H, THETA + OMEGA_EARTH * t, guidance, data)[0][1])
     assert np.linalg.norm(w - still) > 1e-4
+
+
+def _moving(guidance, data, t, v_ned0=(120.0, 900.0, -300.0), lat0=LAT, lon0=LON, tick=0.0):
+    """(w_di_d at t, the differenced rate of q_d2i) for a vehicle on a straight ECEF path through
+    (lat0, lon0, H) at t with NED velocity ``v_ned0`` there."""
+    v_ecef = _c_e2n(lat0, lon0).T @ np.array(v_ned0)
+    r0 = _ecef(lat0, lon0, H) - v_ecef * t
+
+    def at(s, held=0.0):
+        lat, lon, h = ecef_to_geodetic(tuple(float(v) for v in r0 + v_ecef * s))
+        return _command(s, lat, lon, h, THETA + OMEGA_EARTH * s, guidance, data,
+                        v_ecef_n=_c_e2n(lat, lon) @ v_ecef, tick=held)
+    return np.array(at(t, tick)[0][1]), _rate_by_difference(lambda s: at(s)[0][0], t)
+
+
+def test_commanded_rate_includes_the_heading_rate_of_the_table():
+    """HEADING_LOCAL with the table's turning azimuth (1°/s on the first segment): w_di_d equals
+    the differenced rate of q_d2i to 1e-9 rad/s, so the heading rate ψ̇ (1.7e-2 rad/s) is in it,
+    as ω_DN = (−ψ̇ sinθ, θ̇, ψ̇ cosθ) says (docs/model.md §8.4)."""
+    guidance, data = _guidance()
+    w, differenced = _moving(guidance, data, 4.0)
+    np.testing.assert_allclose(w, differenced, rtol=0.0, atol=1e-9)
+
+
+def test_commanded_rate_in_the_launch_plane_includes_the_heading_rate():
+    """HEADING_LAUNCH_PLANE, a vehicle flying east at 28.5° N and 7 km/s (the upper stages): the
+    local heading of the inertially fixed plane turns as the vehicle moves (ψ̇ ≈ 5e-4 rad/s); w_di_d
+    equals the differenced rate of q_d2i to 1e-9 rad/s."""
+    normal = _plane_through(LAT, LON, THETA, math.radians(90.0))
+    guidance, data = _guidance(heading=HEADING_LAUNCH_PLANE, normal=normal)
+    w, differenced = _moving(guidance, data, 25.0, v_ned0=(0.0, 7000.0, -100.0))
+    np.testing.assert_allclose(w, differenced, rtol=0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("start", [10.0 - 1e-9, 10.0, 10.0 + 1e-9])
+def test_a_tick_that_starts_at_a_knot_turns_at_the_rate_it_flies(start):
+    """The command is held over the tick [t, t + h]: its heading rate is the table's mean rate over
+    the tick. A 0.1 s tick that starts on the azimuth knot at t = 10 s, or a rounding error before
+    or after it (as a phase that starts there does), turns at the next segment's 1.5°/s, not the
+    previous segment's 1°/s (which the instantaneous slope at 10 − 1e-9 s gives): the held rate
+    equals the instantaneous one at exactly 10 s (the next segment's) to 1e-9 rad/s."""
+    guidance, data = _guidance()
+    on_knot = np.array(_command(10.0, LAT, LON, H, THETA, guidance, data)[0][1])
+    held = np.array(_command(start, LAT, LON, H, THETA, guidance, data, tick=0.1)[0][1])
+    np.testing.assert_allclose(held, on_knot, rtol=0.0, atol=1e-9)
+    before = np.array(_command(10.0 - 1e-9, LAT, LON, H, THETA, guidance, data)[0][1])
+    assert np.linalg.norm(before - on_knot) > math.radians(0.4)          # the knife edge the tick avoids
