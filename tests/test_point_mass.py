@@ -9,7 +9,7 @@ not the command. It lags the stage-1 pitch-over (0.2 deg below the command at 30
 changes the gravity and steering losses), rolls through 36 deg of angle of attack in the
 2 s RCS-only coast after stage 1 (the aerodynamically unstable upper stack; the 3DOF holds the
 command there), and so starts stage 2 with a 7 deg attitude error that the autopilot removes in a few seconds, plus
-TVC cosine losses. The 3DOF ends 4.5 km lower in periapsis and 11.8 km lower in apoapsis.
+TVC cosine losses. The 3DOF ends 4.5 km lower in periapsis and 11.6 km lower in apoapsis.
 Stiffening every autopilot gain by 4x moves the 6DOF by under 1 km, so the gap is the
 transients, not the tracking stiffness.
 """
