@@ -48,8 +48,8 @@ def steering_command(t, h, r_eci, v_ecef_n, lat, alt, c_e2n, theta, guidance, da
     ``v_ecef_n``: Earth-relative velocity in NED [m/s]; ``c_e2n``: the local NED frame at the
     geodetic latitude ``lat``; ``theta``: Greenwich angle [rad].
     The table's rates are its mean rates over the tick, (θ(t + h) − θ(t))/h: exact between
-    knots, and a tick that starts on a knot (or a rounding error before one) turns at the rate it
-    flies, not at the segment's before.
+    knots, and a tick that starts on or just before a knot turns at the rate it flies, not at the
+    rate of the segment it starts in (docs/model.md §8.4).
     Returns (q_d2i, w_di_d, pitch_cmd, yaw_cmd).
     """
     tab = guidance.steering_table
@@ -92,8 +92,7 @@ def _launch_plane_heading(r_eci, v_ecef_n, c_i2n, w_ni_n, plane_n):
     radial = dot3(r_hat, v_eci)
     r_hat_dot = ((v_eci[0] - radial * r_hat[0]) / r, (v_eci[1] - radial * r_hat[1]) / r,
                  (v_eci[2] - radial * r_hat[2]) / r)
-    turn = cross3(w_ni_n, d_n)
-    dd_n = sub3(mat_vec(c_i2n, cross3(plane_n, r_hat_dot)), turn)
+    dd_n = sub3(mat_vec(c_i2n, cross3(plane_n, r_hat_dot)), cross3(w_ni_n, d_n))
     yaw_rate = (d_n[0] * dd_n[1] - d_n[1] * dd_n[0]) / (d_n[0] * d_n[0] + d_n[1] * d_n[1])
     return math.atan2(d_n[1], d_n[0]), yaw_rate
 
