@@ -10,7 +10,7 @@ import pytest
 from scipy.optimize import brentq, fsolve
 
 from bellerophon.cli import main
-from bellerophon.core.engines import engines_force_moment_b, induced_velocity, propeller_thrust
+from bellerophon.core.engines import engines_force_moment_b, induced_velocity, propeller
 from bellerophon.errors import InputError
 from bellerophon.flight.simulate import run_flight
 from bellerophon.flight.trim import trim
@@ -61,7 +61,7 @@ def test_flat_rated_power_is_held_to_the_rating_altitude_then_lapses(engine):
     assert engine.rated_density == pytest.approx(_isa_density(4267.2), rel=1e-6)
     for alt_ft in (0.0, 5000.0, 13000.0, 16000.0, 26000.0):
         rho = _isa_density(alt_ft * 0.3048)
-        thrust = propeller_thrust(0.8, rho, 0.0, engine)
+        thrust = propeller(0.8, rho, 0.0, engine)[0]
         power = math.sqrt(thrust ** 3 / (2.0 * rho * area)) / engine.efficiency
         assert power == pytest.approx(_shaft_power(engine, 0.8, rho), rel=1e-6)   # ISA formula vs US 1976: 3e-7
         assert (power == pytest.approx(0.8 * engine.power_max, rel=1e-12)) is (alt_ft < 14000.0)
@@ -73,14 +73,14 @@ def test_static_and_high_speed_limits(engine):
     power = tau * engine.power_max * engine.efficiency
     area = math.pi * engine.prop_diameter ** 2 / 4.0
     v_static = (power / (2.0 * rho * area)) ** (1.0 / 3.0)
-    assert propeller_thrust(tau, rho, 0.0, engine) == pytest.approx(2.0 * rho * area * v_static ** 2, rel=1e-13)
-    assert propeller_thrust(tau, rho, -5.0, engine) == propeller_thrust(tau, rho, 0.0, engine)
+    assert propeller(tau, rho, 0.0, engine)[0] == pytest.approx(2.0 * rho * area * v_static ** 2, rel=1e-13)
+    assert propeller(tau, rho, -5.0, engine)[0] == propeller(tau, rho, 0.0, engine)[0]
     for speed in (50.0, 150.0, 2000.0):
-        thrust = propeller_thrust(tau, rho, speed, engine)
+        thrust = propeller(tau, rho, speed, engine)[0]
         v_i = _numpy_root(power / (2.0 * rho * area), speed)
         assert thrust * (speed + v_i) == pytest.approx(power, rel=1e-9)
-    assert propeller_thrust(tau, rho, 2000.0, engine) == pytest.approx(power / 2000.0, rel=1e-4)
-    assert propeller_thrust(0.0, rho, 100.0, engine) == 0.0
+    assert propeller(tau, rho, 2000.0, engine)[0] == pytest.approx(power / 2000.0, rel=1e-4)
+    assert propeller(0.0, rho, 100.0, engine)[0] == 0.0
 
 
 def test_one_engine_out_yaws_toward_the_dead_engine(vehicle):

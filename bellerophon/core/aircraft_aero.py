@@ -30,7 +30,7 @@ Controls δ = (elevator or stabiliser, aileron, rudder) [rad]. Returns (force_b,
 import math
 
 from ._jit import njit, njit_entry
-from .model_ids import AERO_DERIVATIVES, AERO_MODELS, AERO_RCAM
+from .model_ids import AERO_MODELS, AERO_RCAM
 
 MODELS = AERO_MODELS
 

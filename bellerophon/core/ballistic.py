@@ -69,7 +69,7 @@ from .atmosphere import atmosphere
 from .dynamics import wind_ecef
 from .earth import GRAVITY_NONE, ecef_velocity, ecef_to_geodetic, eci_to_ecef_position, geodetic_frame, gravity
 from .orbit import orbit_elements
-from .vec import norm3
+from .vec import add3, dot3, norm3, sub3
 
 
 class Accuracy(NamedTuple):
@@ -168,13 +168,8 @@ def phi_functions(z):
 @njit
 def _of_j(f_across, f_along, u, x):
     """F(hJ) x = f_across x + (f_along − f_across)(û·x) û for F(hJ) = F(−hλ/2) across û, F(−hλ) along."""
-    d = (f_along - f_across) * (u[0] * x[0] + u[1] * x[1] + u[2] * x[2])
+    d = (f_along - f_across) * dot3(u, x)
     return (f_across * x[0] + d * u[0], f_across * x[1] + d * u[1], f_across * x[2] + d * u[2])
-
-
-@njit
-def _add(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 @njit
@@ -182,7 +177,7 @@ def _n(r, v, rate, u, k_drag, env, data):
     """(N's velocity part a(r, v) − J v, J the step's drag Jacobian (λ, û); the drag rate at (r, v))."""
     a, rate_here, _, _ = acceleration(r, v, k_drag, env, data)
     jv = _of_j(-0.5 * rate, -rate, u, v)
-    return (a[0] - jv[0], a[1] - jv[1], a[2] - jv[2]), rate_here
+    return sub3(a, jv), rate_here
 
 
 @njit
@@ -190,8 +185,8 @@ def _half(r, v, n, c, half_across, half_along, u):
     """(r, v) after c = h/2 of ẏ = L y + (0, n) with n constant: (r + c φ₁ v + c² φ₂ n, e v + c φ₁ n)."""
     e_x, p1_x, p2_x = half_across[0], half_across[1], half_across[2]
     e_a, p1_a, p2_a = half_along[0], half_along[1], half_along[2]
-    r_new = _add(_add(r, _of_j(c * p1_x, c * p1_a, u, v)), _of_j(c * c * p2_x, c * c * p2_a, u, n))
-    v_new = _add(_of_j(e_x, e_a, u, v), _of_j(c * p1_x, c * p1_a, u, n))
+    r_new = add3(add3(r, _of_j(c * p1_x, c * p1_a, u, v)), _of_j(c * c * p2_x, c * c * p2_a, u, n))
+    v_new = add3(_of_j(e_x, e_a, u, v), _of_j(c * p1_x, c * p1_a, u, n))
     return r_new, v_new
 
 
@@ -205,7 +200,7 @@ def etd_step(r, v, h, a1, rate, u, k_drag, env, data):
     full = phi_functions(-h * rate)                # along û over h
     c = 0.5 * h
     jv = _of_j(-0.5 * rate, -rate, u, v)
-    n_y = (a1[0] - jv[0], a1[1] - jv[1], a1[2] - jv[2])
+    n_y = sub3(a1, jv)
     r_a, v_a = _half(r, v, n_y, c, quarter, half, u)
     n_a, _ = _n(r_a, v_a, rate, u, k_drag, env, data)
     r_b, v_b = _half(r, v, n_a, c, quarter, half, u)
@@ -216,16 +211,16 @@ def etd_step(r, v, h, a1, rate, u, k_drag, env, data):
     e_x, p1_x, p2_x, p3_x, p4_x = half
     e_a, p1_a, p2_a, p3_a, p4_a = full
     h2 = h * h
-    n_ab = _add(n_a, n_b)
-    v_new = _add(_add(_of_j(e_x, e_a, u, v),
+    n_ab = add3(n_a, n_b)
+    v_new = add3(add3(_of_j(e_x, e_a, u, v),
                       _of_j(h * (p1_x - 3.0 * p2_x + 4.0 * p3_x), h * (p1_a - 3.0 * p2_a + 4.0 * p3_a), u, n_y)),
-                 _add(_of_j(2.0 * h * (p2_x - 2.0 * p3_x), 2.0 * h * (p2_a - 2.0 * p3_a), u, n_ab),
+                 add3(_of_j(2.0 * h * (p2_x - 2.0 * p3_x), 2.0 * h * (p2_a - 2.0 * p3_a), u, n_ab),
                       _of_j(h * (4.0 * p3_x - p2_x), h * (4.0 * p3_a - p2_a), u, n_c)))
-    r_new = _add(_add(_add(r, _of_j(h * p1_x, h * p1_a, u, v)),
+    r_new = add3(add3(add3(r, _of_j(h * p1_x, h * p1_a, u, v)),
                       _of_j(h2 * (p2_x - 3.0 * p3_x + 4.0 * p4_x), h2 * (p2_a - 3.0 * p3_a + 4.0 * p4_a), u, n_y)),
-                 _add(_of_j(2.0 * h2 * (p3_x - 2.0 * p4_x), 2.0 * h2 * (p3_a - 2.0 * p4_a), u, n_ab),
+                 add3(_of_j(2.0 * h2 * (p3_x - 2.0 * p4_x), 2.0 * h2 * (p3_a - 2.0 * p4_a), u, n_ab),
                       _of_j(h2 * (4.0 * p4_x - p3_x), h2 * (4.0 * p4_a - p3_a), u, n_c)))
-    d = (n_ab[0] - n_y[0] - n_c[0], n_ab[1] - n_y[1] - n_c[1], n_ab[2] - n_y[2] - n_c[2])
+    d = sub3(sub3(n_ab, n_y), n_c)
     dr = norm3(_of_j(2.0 * h2 * (p3_x - 2.0 * p4_x), 2.0 * h2 * (p3_a - 2.0 * p4_a), u, d))
     dv = norm3(_of_j(2.0 * h * (p2_x - 2.0 * p3_x), 2.0 * h * (p2_a - 2.0 * p3_a), u, d))
     return r_new, v_new, dr, dv, h * abs(rate_c - rate)

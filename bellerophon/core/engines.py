@@ -32,7 +32,7 @@ power) for the propeller engines; the aircraft's mass falls by it until the usab
 import math
 
 from ._jit import njit
-from .model_ids import ENGINE_CONSTANT, ENGINE_MODELS, ENGINE_PROPELLER, ENGINE_RCAM
+from .model_ids import ENGINE_MODELS, ENGINE_PROPELLER, ENGINE_RCAM
 
 MODELS = ENGINE_MODELS
 
@@ -70,34 +70,31 @@ def shaft_power(throttle, density, engine):
 
 
 @njit
-def propeller_thrust(throttle, density, speed, engine):
-    """Momentum-theory thrust [N] of one propeller engine (module docstring, ``ENGINE_PROPELLER``)."""
+def propeller(throttle, density, speed, engine):
+    """(momentum-theory thrust [N], shaft power [W]) of one propeller engine (module docstring,
+    ``ENGINE_PROPELLER``)."""
     if throttle <= 0.0 or density <= 0.0:
-        return 0.0
-    power = shaft_power(throttle, density, engine) * engine.efficiency
+        return 0.0, 0.0
+    power = shaft_power(throttle, density, engine)
     area = 0.25 * math.pi * engine.prop_diameter * engine.prop_diameter
     v_axial = max(speed, 0.0)
-    v_i = induced_velocity(power / (2.0 * density * area), v_axial)
-    return 2.0 * density * area * v_i * (v_axial + v_i)
+    v_i = induced_velocity(power * engine.efficiency / (2.0 * density * area), v_axial)
+    return 2.0 * density * area * v_i * (v_axial + v_i), power
 
 
 @njit
-def engine_thrust(throttle, engine, density, speed):
-    """Thrust of one engine [N] at the throttle position ``throttle`` [-], air density [kg/m³] and
-    air-relative speed along body x [m/s] (the last two used by the propeller only)."""
+def engine_output(throttle, engine, density, speed):
+    """(thrust [N], fuel flow [kg/s]) of one engine at the throttle position ``throttle`` [-], air
+    density [kg/m³] and air-relative speed along body x [m/s] (the last two used by the propeller
+    only). Fuel flow: PSFC · shaft power (propeller), TSFC · thrust (the others)."""
+    if engine.model == ENGINE_PROPELLER:
+        thrust, power = propeller(throttle, density, speed, engine)
+        return thrust, engine.psfc * power
     if engine.model == ENGINE_RCAM:
-        return throttle * RCAM_LEVER_TRAVEL * RCAM_THRUST_PER_RAD
-    if engine.model == ENGINE_PROPELLER:
-        return propeller_thrust(throttle, density, speed, engine)
-    return throttle * engine.thrust_max
-
-
-@njit
-def fuel_flow(throttle, thrust, density, engine):
-    """Fuel flow [kg/s] of one engine: PSFC · shaft power (propeller), TSFC · thrust (the others)."""
-    if engine.model == ENGINE_PROPELLER:
-        return engine.psfc * shaft_power(max(throttle, 0.0), density, engine) if density > 0.0 else 0.0
-    return engine.tsfc * thrust
+        thrust = throttle * RCAM_LEVER_TRAVEL * RCAM_THRUST_PER_RAD
+    else:
+        thrust = throttle * engine.thrust_max
+    return thrust, engine.tsfc * thrust
 
 
 @njit
@@ -107,11 +104,11 @@ def engines_force_moment_b(throttles, engines, density, speed):
     along body x (u_b)."""
     fx, mx, my, mz, total, flow = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     for k in range(len(engines)):
-        thrust = engine_thrust(throttles[k], engines[k], density, speed)
+        thrust, fuel = engine_output(throttles[k], engines[k], density, speed)
         rx, ry, rz = engines[k].position
         fx += thrust
         my += rz * thrust          # r × (T, 0, 0) = (0, r_z T, −r_y T)
         mz -= ry * thrust
         total += thrust
-        flow += fuel_flow(throttles[k], thrust, density, engines[k])
+        flow += fuel
     return (fx, 0.0, 0.0), (mx, my, mz), total, flow

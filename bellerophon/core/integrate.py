@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..constants import MU_EARTH
-from ._jit import njit, njit_entry
+from ._jit import njit_entry
 from .autopilot import integrate_error, sliding_mode_moment_b
 from .atmosphere import atmosphere
 from .dynamics import geodetic_position, nozzle_deflection, rhs

@@ -8,7 +8,7 @@ import math
 from typing import NamedTuple
 
 from ..constants import G0
-from ._jit import njit, njit_entry
+from ._jit import njit_entry
 from .dynamics import air_data, evaluate, nozzle_deflection
 from .earth import dcm_ecef2ned, dcm_eci2ecef, ecef_velocity, eci_to_ecef_position
 from .state import MASS, Q_B2I, R_ECI, U_TVC_Y, U_TVC_Z, V_ECI, W_BI_B
