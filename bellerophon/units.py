@@ -33,15 +33,23 @@ def unit_of(key):
     return None
 
 
-def to_si(key, value):
-    """('limit_deg', 10.0) -> ('limit', 0.1745...); lists are converted element by element."""
+@functools.lru_cache(maxsize=4096)
+def _si_key(key):
+    """(SI name, factor; None for a unit-free key) of a suffixed key; ValueError without a suffix.
+    Memoised: every flight converts some 200 keys."""
     suffix = unit_of(key)
     if suffix is None:
         raise ValueError(f"{key!r} has no unit suffix")
     if suffix == "":
+        return key, None
+    return key[: -len(suffix) - 1], UNIT_TO_SI[suffix]
+
+
+def to_si(key, value):
+    """('limit_deg', 10.0) -> ('limit', 0.1745...); lists are converted element by element."""
+    base, factor = _si_key(key)
+    if factor is None:
         return key, value
-    factor = UNIT_TO_SI[suffix]
-    base = key[: -len(suffix) - 1]
     if isinstance(value, (list, tuple)):
         return base, [v * factor for v in value]
     return base, value * factor

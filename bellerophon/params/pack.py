@@ -4,7 +4,6 @@
 Every unit conversion of vehicle values happens here, through :func:`bellerophon.units.to_si`,
 so a field carries its file key's name without the unit suffix.
 """
-import functools
 import math
 
 import numpy as np
@@ -22,29 +21,10 @@ from .types import (Aero, Environment, FlightCore, FlightParams, GainSet, Guidan
                     Rcs, SpentBody, Stage, StageEvents, Steering, Tvc)
 
 
-@functools.lru_cache(maxsize=None)
-def _si_key(key):
-    """(SI name, unit factor; None for a unit-free key) of a file key, as :func:`bellerophon.units.to_si`
-    converts it: memoised, since every flight packs some 200 keys."""
-    name, factor = to_si(key, 1.0)
-    return name, (None if name == key else factor)
-
-
 def si_section(section):
-    """{key_with_suffix: value} -> {key_without_suffix: SI value} for one TOML table (the values
-    of :func:`bellerophon.units.to_si`: ``value * factor``, element by element for a list)."""
-    out = {}
-    for key, value in section.items():
-        if isinstance(value, dict):
-            continue
-        name, factor = _si_key(key)
-        if factor is None:
-            out[name] = value
-        elif isinstance(value, (list, tuple)):
-            out[name] = [v * factor for v in value]
-        else:
-            out[name] = value * factor
-    return out
+    """{key_with_suffix: value} -> {key_without_suffix: SI value} for one TOML table
+    (:func:`bellerophon.units.to_si`)."""
+    return dict(to_si(k, v) for k, v in section.items() if not isinstance(v, dict))
 
 
 class Pool:
