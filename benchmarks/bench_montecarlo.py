@@ -28,7 +28,8 @@ from pathlib import Path
 
 import psutil
 
-REPO = Path(__file__).resolve().parent.parent
+from common import REPO, cli_env, write_json
+
 FLOOR_S = {6: 60.0, 3: 5.0}
 """Wall-time floor of 1000 runs on 2 cores by dof [s]."""
 
@@ -38,7 +39,7 @@ def run_cli(n, jobs, out, campaign, dof=6, sample_s=0.05):
     the process tree, machine load average at the end)."""
     cmd = [sys.executable, "-m", "bellerophon", "montecarlo", "-n", str(n), "--jobs", str(jobs),
            "--out", str(out), "--campaign", str(campaign), "--dof", str(dof)]
-    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = cli_env()
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     ps = psutil.Process(proc.pid)
@@ -156,9 +157,7 @@ def main(argv=None):
                   f"({verdict} {floor:g} s for 1000 runs); the prototype's 11 s needs ~"
                   f"{11 * max(results) / args.n * 1e3:.0f} ms of wall per run per core "
                   f"(one nominal flight here: {1e3 * flight:.1f} ms)")
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+    write_json(args.json, out)
     return 0
 
 

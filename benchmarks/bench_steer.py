@@ -11,14 +11,14 @@ time and its 3DOF flights from ``steer.json``, and the 3DOF and 6DOF orbits it r
 """
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+from common import REPO, cli_env, write_json
+
 TARGET = ["--periapsis-km", "650", "--apoapsis-km", "900", "--max-qbar-alpha-Pa-deg", "12000"]
 STARTS = {"every knot at 45 deg": ["--start-pitch-deg", "45"], "B1's table": []}
 
@@ -26,7 +26,7 @@ STARTS = {"every knot at 45 deg": ["--start-pitch-deg", "45"], "B1's table": []}
 def run_cli(out, extra):
     """Run ``bellerophon steer`` once; (wall s, exit status)."""
     cmd = [sys.executable, "-m", "bellerophon", "steer", *TARGET, *extra, "--out", str(out)]
-    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = cli_env()
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env, cwd=REPO)
     wall = time.perf_counter() - t0
@@ -64,9 +64,7 @@ def main(argv=None):
                   f"{r['optimiser_s']:5.2f} s for {r['flights_3dof']} 3DOF flights "
                   f"({1e3 * r['optimiser_s'] / r['flights_3dof']:.1f} ms each); 3DOF {r['orbit_3dof']}, "
                   f"6DOF check {r['orbit_6dof']}")
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({"target": TARGET, "starts": results}, indent=2) + "\n")
+    write_json(args.json, {"target": TARGET, "starts": results})
     return 0
 
 

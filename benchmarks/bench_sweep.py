@@ -19,7 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+from common import cli_env, write_json
+
 AXES = ("stage3.inert_mass_kg=2.5:3.5:{n}", "stage1.isp_vac_s=265:295:{n}")
 """The grid: stage-3 inert mass x stage-1 Isp around the B1 nominal (2.96 kg, 280 s)."""
 
@@ -29,7 +30,7 @@ def run_cli(out, points, jobs, dof):
     cmd = [sys.executable, "-m", "bellerophon", "sweep", "--jobs", str(jobs), "--out", str(out), "--dof", str(dof)]
     for axis in AXES:
         cmd += ["--param", axis.format(n=points)]
-    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = cli_env()
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
     wall = time.perf_counter() - t0
@@ -92,9 +93,7 @@ def main(argv=None):
     if 6 in results and 3 in results:
         out["speedup_3dof_over_6dof_wall"] = results[6]["wall_s"] / results[3]["wall_s"]
         print(f"3DOF over 6DOF: {out['speedup_3dof_over_6dof_wall']:.2f}x faster in wall time")
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+    write_json(args.json, out)
     return 0
 
 
