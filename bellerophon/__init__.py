@@ -1,26 +1,32 @@
-"""bellerophon: variable-mass quaternion 6DOF launch-vehicle simulation with a TVC autopilot and
-Monte Carlo dispersion campaigns that answer "how often, and how well, does it reach orbit?"."""
+"""bellerophon: variable-mass quaternion 6DOF launch-vehicle and aircraft simulation with a TVC
+autopilot and Monte Carlo dispersion campaigns that answer "how often, and how well, does it
+reach orbit?".
+
+The Python API (docs/api.md): :func:`load_vehicle`, :func:`run_flight`, :func:`run_nominal`,
+:func:`load_campaign`, :func:`run_campaign` (with :class:`RunOptions`) and :func:`load_run_dir`;
+figures come from the family modules of :mod:`bellerophon.figures`.
+"""
 import importlib
 
 from .errors import InputError
 
-__all__ = ["InputError", "FlightResult", "load_vehicle", "load_campaign", "run_flight", "run_nominal",
-           "run_campaign"]
+__all__ = ["InputError", "FlightResult", "load_vehicle", "run_flight", "run_nominal", "load_campaign",
+           "run_campaign", "RunOptions", "load_run_dir"]
 
 _LAZY = {"FlightResult": "bellerophon.flight.simulate", "run_flight": "bellerophon.flight.simulate",
-         "load_vehicle": "bellerophon.vehicle"}
+         "run_nominal": "bellerophon.flight.simulate", "load_vehicle": "bellerophon.vehicle",
+         "load_campaign": "bellerophon.montecarlo.campaign", "run_campaign": "bellerophon.montecarlo.runner",
+         "RunOptions": "bellerophon.montecarlo.runner", "load_run_dir": "bellerophon.report.reader"}
+"""Public name -> the module that defines it, imported on first use."""
 
 
 def __getattr__(name):
-    """``__version__`` and the flight API, imported on first use: ``import bellerophon`` (every
-    command starts with it, and every worker process) then loads neither numba nor pandas nor
-    the package metadata until a command needs them."""
+    """``__version__`` and the API, imported on first use: ``import bellerophon`` (every command
+    starts with it, and every worker process) then loads neither numba nor pandas nor the package
+    metadata until a command needs them."""
     if name == "__version__":
-        from importlib.metadata import PackageNotFoundError, version
-        try:
-            value = version("bellerophon")
-        except PackageNotFoundError:       # running from a source tree that is not installed
-            value = "0+unknown"
+        from .version import package_version
+        value = package_version()
     elif name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
     else:
@@ -29,19 +35,6 @@ def __getattr__(name):
     return value
 
 
-def run_nominal(vehicle_dir=None, overrides=(), history_dt=0.1):
-    """See :func:`bellerophon.flight.nominal.run_nominal`."""
-    from .flight.nominal import run_nominal as _run
-    return _run(vehicle_dir, overrides, history_dt)
-
-
-def load_campaign(path):
-    """See :func:`bellerophon.montecarlo.campaign.load_campaign`."""
-    from .montecarlo import load_campaign as _load
-    return _load(path)
-
-
-def run_campaign(*args, **kwargs):
-    """See :func:`bellerophon.montecarlo.runner.run_campaign`."""
-    from .montecarlo import run_campaign as _run
-    return _run(*args, **kwargs)
+def __dir__():
+    """The module's names with the lazy ones (tab completion in a notebook lists the API)."""
+    return sorted([*globals(), *_LAZY, "__version__"])

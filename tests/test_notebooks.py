@@ -1,5 +1,7 @@
-"""Both notebooks run headless (nbclient) against small directories made here, and draw their
-figures through bellerophon.analysis.plotting."""
+"""Both notebooks run headless (nbclient) against small directories made here: the orbit-results
+notebook on a synthetic campaign, the nominal-flight notebook on what ``bellerophon nominal`` just
+wrote for a launcher and for an aircraft."""
+import ast
 import json
 import shutil
 from pathlib import Path
@@ -9,9 +11,11 @@ import pytest
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
 
+from bellerophon import cli
 from synthetic import make_campaign_dir, synthetic_flight, synthetic_summary
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+TRAJECTORIES = NOTEBOOKS.parent / "trajectories"
 
 
 def _execute(name, cwd):
@@ -34,15 +38,19 @@ def test_orbit_results_notebook(tmp_path, monkeypatch):
     assert _images(outputs) == 11
 
 
-def test_nominal_flight_notebook(tmp_path, monkeypatch):
+@pytest.mark.parametrize("vehicle, figures", [("b1", 5), ("rcam", 6)], ids=["launcher", "aircraft"])
+def test_nominal_flight_notebook_draws_the_last_nominal_of_either_kind(tmp_path, monkeypatch, vehicle, figures):
+    """Before: after an aircraft nominal (the README's sections in order) the notebook stopped at
+    KeyError: 'speed_eci_m_per_s'. A launcher draws 4 time-history figures and an aircraft 5, each
+    with its ground track."""
     out = tmp_path / "nominal"
-    out.mkdir()
-    synthetic_flight(t_end_s=120.0, dt_s=0.5).to_parquet(out / "history.parquet")
-    (out / "summary.json").write_text(json.dumps(synthetic_summary()))
+    assert cli.main(["nominal", str(TRAJECTORIES / vehicle), "--no-plot", "--out", str(out)]) == 0
     monkeypatch.setenv("BELLEROPHON_NOMINAL_DIR", str(out))
     outputs = _execute("nominal_flight.ipynb", tmp_path)
     assert not [o for o in outputs if o.output_type == "error"]
-    assert _images(outputs) == 5
+    assert _images(outputs) == figures
+    kind = "aircraft" if vehicle == "rcam" else "launcher"
+    assert any(f": {kind}, " in o.get("text", "") for o in outputs if o.output_type == "stream")
 
 
 @pytest.mark.parametrize("name", ["orbit_results.ipynb", "nominal_flight.ipynb"])
@@ -50,7 +58,21 @@ def test_notebooks_read_tables_and_reimplement_no_physics(name):
     source = "\n".join(c.source for c in nbformat.read(NOTEBOOKS / name, as_version=4).cells
                        if c.cell_type == "code")
     assert "bellerophon.core" not in source and "simulate" not in source and "run_nominal" not in source
-    assert "plotting." in source
+
+
+def test_the_nominal_flight_notebook_imports_no_bellerophon_module():
+    """It reads the tables with pandas and draws with matplotlib, so that moving a module of the
+    package cannot break it."""
+    imported = set()
+    for cell in nbformat.read(NOTEBOOKS / "nominal_flight.ipynb", as_version=4).cells:
+        if cell.cell_type == "code":
+            code = "\n".join(line for line in cell.source.splitlines() if not line.startswith("%"))
+            for node in ast.walk(ast.parse(code)):
+                if isinstance(node, ast.Import):
+                    imported |= {a.name for a in node.names}
+                elif isinstance(node, ast.ImportFrom):
+                    imported.add(node.module)
+    assert imported and not [m for m in imported if m.split(".")[0] == "bellerophon"], imported
 
 
 def _repository_copy(tmp_path):
@@ -81,7 +103,7 @@ def test_default_directories_resolve_from_the_repository_root_when_jupyter_start
     synthetic_flight(t_end_s=60.0, dt_s=1.0).to_parquet(nominal / "history.parquet")
     (nominal / "summary.json").write_text(json.dumps(synthetic_summary()))
     assert _images(_execute_in(repo, "orbit_results.ipynb")) == 11
-    assert _images(_execute_in(repo, "nominal_flight.ipynb")) == 5
+    assert _images(_execute_in(repo, "nominal_flight.ipynb")) == 5        # a launcher's figures
 
 
 @pytest.mark.parametrize("name, command", [("orbit_results.ipynb", "bellerophon montecarlo -n 1000"),

@@ -6,10 +6,11 @@ instruction set); machine code is cached (compiled once per machine, loaded afte
 
 numba decides whether a cached function is stale from its own source file only, so an edit
 in one ``core/`` module could leave a stale compiled caller in another. The cache directory
-is therefore named after a hash of every source the compiled code depends on (``core/*.py``
-and the input types in ``params/types.py``): any edit there starts a fresh cache.
+is therefore named after a hash of every source the compiled code depends on (``core/*.py``,
+the input types in ``params/types.py`` and ``constants.py``, whose values the kernels compile
+in as literals): any edit there starts a fresh cache.
 It lives under ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bellerophon`` (default
-``~/.cache/bellerophon``).
+``~/.cache/bellerophon``); ``bellerophon warm-up`` fills it before the first command.
 
 Two kinds of kernel, because most of the cold compile is not the physics:
 - ``njit_entry``: a kernel that Python calls (the flight loops, the frame conversions that set
@@ -32,22 +33,25 @@ import numba
 from numba.core.registry import CPUDispatcher
 
 _HERE = Path(__file__).resolve().parent
-COMPILED_SOURCES = tuple(sorted(_HERE.glob("*.py"))) + (_HERE.parent / "params" / "types.py",)
+_PACKAGE = _HERE.parent
+COMPILED_SOURCES = tuple(sorted(_HERE.glob("*.py"))) + (_PACKAGE / "params" / "types.py", _PACKAGE / "constants.py")
+"""Every file whose content the machine code depends on: the core and all it imports from outside it."""
 
 
-def source_hash():
-    """sha256 (first 16 hex digits) of the compiled layer's sources, in a fixed order."""
+def source_hash(sources=COMPILED_SOURCES):
+    """sha256 (first 16 hex digits) of the files ``sources`` (names and contents), in their order."""
     h = hashlib.sha256()
-    for path in COMPILED_SOURCES:
+    for path in sources:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
 
-def cache_dir():
+def cache_dir(sources=COMPILED_SOURCES):
+    """The numba cache directory of the compiled layer built from ``sources``."""
     base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "bellerophon")
-    return os.path.join(base, f"numba-{source_hash()}")
+    return os.path.join(base, f"numba-{source_hash(sources)}")
 
 
 numba.config.CACHE_DIR = cache_dir()

@@ -34,7 +34,7 @@ from .model_ids import AERO_MODELS, AERO_RCAM
 
 MODELS = AERO_MODELS
 
-# Order of AircraftAero.coeffs for AERO_DERIVATIVES (file keys in vehicle/loader.py DERIVATIVE_KEYS)
+# Order of AircraftAero.coeffs for AERO_DERIVATIVES (file keys in vehicle/aircraft_schema.py DERIVATIVE_KEYS)
 (D_CL0, D_CLA, D_CLAD, D_CLQ, D_CLDE, D_CD0, D_CDA, D_CDDE, D_CM0, D_CMA, D_CMAD, D_CMQ, D_CMDE,
  D_CYB, D_CYP, D_CYR, D_CYDA, D_CYDR, D_CLLB, D_CLLP, D_CLLR, D_CLLDA, D_CLLDR,
  D_CNB, D_CNP, D_CNR, D_CNDA, D_CNDR) = range(28)

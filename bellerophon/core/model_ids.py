@@ -14,6 +14,7 @@ GRAVITY_NORMAL = 3      # flat Earth only: WGS84 normal gravity, down (gravitati
 GRAVITY_CONSTANT = 4    # flat Earth only: Environment.gravity_fixed, down
 GRAVITY_MODELS = {"none": GRAVITY_NONE, "point": GRAVITY_POINT, "j2": GRAVITY_J2,
                   "wgs84_normal": GRAVITY_NORMAL, "constant": GRAVITY_CONSTANT}
+ROUND_EARTH_GRAVITY = ("point", "j2", "none")                # the models a round (WGS84) Earth accepts
 FLAT_EARTH_GRAVITY = ("wgs84_normal", "constant", "none")     # the models a flat Earth accepts
 
 AERO_DERIVATIVES = 0

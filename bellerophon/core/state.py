@@ -14,10 +14,10 @@ IMPULSE = 16     # [16]    integral of thrust over time (for the delivered Isp) 
 N_STATE_LAUNCHER = 17   # a launcher's state ends here; the slots below are an aircraft's
 CTRL = 17        # [17:22] aircraft servo positions: elevator, aileron, rudder [rad], throttle 1, 2 [-]
 N_CTRL = 5
-FLAT_LAT = 22    # [22]    flat Earth: geodetic latitude, integrated (§14.4)               [rad]
+FLAT_LAT = 22    # [22]    flat Earth: geodetic latitude, integrated (§16.4)               [rad]
 FLAT_LON = 23    # [23]    flat Earth: longitude, integrated                               [rad]
 N_STATE = 24
-# Flat Earth (aircraft, §14.4) reuses the first slots: R_ECI holds the NED position from the
+# Flat Earth (aircraft, §16.4) reuses the first slots: R_ECI holds the NED position from the
 # origin (north, east, down = −height), V_ECI the NED velocity, Q_B2I the body -> NED quaternion
 # and W_BI_B the body rate wrt NED (the flat Earth is the inertial frame).
 

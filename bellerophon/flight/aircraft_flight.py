@@ -1,21 +1,19 @@
 """One aircraft flight (docs/model.md §16): trim when asked, fly the compiled loop, summarise.
 
-The compiled loop (:func:`bellerophon.core.aircraft.fly_aircraft`) runs in slices of
-:data:`~bellerophon.flight.simulate.SLICE_STEPS` RK4 steps, like a launcher's phases, so that a
-wall-time budget and Ctrl-C stop any flight, and the history grows as it fills.
+The compiled loop (:func:`bellerophon.core.aircraft.fly_aircraft`) runs in slices
+(:func:`bellerophon.flight.slices.fly_slices`), like a launcher's phases, so that a wall-time
+budget and Ctrl-C stop any flight, and the history grows as it fills.
 """
-import time
-
 import numpy as np
-import pandas as pd
 
-from bellerophon import signals
 from bellerophon.core.aircraft import (A_MAX_AIRSPEED, A_MAX_ALPHA, A_MAX_ALT, A_MAX_BETA, A_MAX_LOAD,
                                        A_MIN_AIRSPEED, A_MIN_ALT, A_MIN_LOAD, N_AIRCRAFT_LOG, N_AIRCRAFT_STATS,
                                        AircraftLogRow, fly_aircraft, write_aircraft_row)
-from bellerophon.core.state import AIRCRAFT, IMPACT, LOG_FULL, MASS, N_CMD, NON_FINITE, SLICE_END
-from bellerophon.errors import FlightTimeout, InputError
+from bellerophon.core.state import AIRCRAFT, IMPACT, MASS, N_CMD, NON_FINITE
+from bellerophon.flight.history import check_history_dt
 from bellerophon.flight.output import AIRCRAFT_HISTORY_COLUMNS, aircraft_summary_columns, to_output
+from bellerophon.flight.slices import FlightResult, HistoryLog, WallClock, fly_slices
+from bellerophon.flight.trim import trim
 from bellerophon.params.pack_aircraft import pack_aircraft
 from bellerophon.params.types import Phase
 
@@ -23,15 +21,12 @@ STATUS = {IMPACT: "impact", NON_FINITE: "non_finite"}
 
 
 def run_aircraft(vehicle, history_dt=None, wall_budget_s=None, trim_result=None):
-    """Fly an aircraft vehicle once; a :class:`~bellerophon.flight.simulate.FlightResult`.
+    """Fly an aircraft vehicle once; a :class:`~bellerophon.flight.slices.FlightResult`.
 
     ``start_mode = "trim"`` trims first (:func:`bellerophon.flight.trim.trim`) unless
     ``trim_result`` is given. Arguments otherwise as :func:`bellerophon.flight.simulate.run_flight`.
     """
-    from bellerophon.flight.simulate import MAX_HISTORY_ROWS, SLICE_STEPS, FlightResult, check_history_dt
-
     if vehicle.data["initial"]["start_mode"] == "trim" and trim_result is None:
-        from bellerophon.flight.trim import trim
         trim_result = trim(vehicle)
     p = pack_aircraft(vehicle, trim_result)
     check_history_dt(history_dt, p.duration, key="history_dt")
@@ -41,26 +36,12 @@ def run_aircraft(vehicle, history_dt=None, wall_budget_s=None, trim_result=None)
     x, u = p.x0.copy(), np.zeros(N_CMD)
     stats = np.array([-np.inf, np.inf, 0.0, 0.0, np.inf, -np.inf, np.inf, -np.inf])
     assert len(stats) == N_AIRCRAFT_STATS
-    rows = min(int(p.duration / history_dt) + 8, 4096) if history_dt else 1
-    log = np.full((rows, N_AIRCRAFT_LOG), np.nan)
-    n_logged, tick, t, started = 0, 0, 0.0, time.perf_counter()
-    while True:
-        t, status, n_logged, tick = fly_aircraft(x, u, stats, log, n_logged, 0.0, tick, SLICE_STEPS, phase,
-                                                 p.aircraft, p.core)
-        signals.check()
-        if status == LOG_FULL:
-            if len(log) >= MAX_HISTORY_ROWS:
-                raise InputError(None, "history", f"more than {MAX_HISTORY_ROWS:,} rows; use a larger --history-dt")
-            log = np.vstack([log, np.full((len(log), N_AIRCRAFT_LOG), np.nan)])
-        elif status != SLICE_END:
-            break
-        if wall_budget_s is not None and time.perf_counter() - started > wall_budget_s:
-            raise FlightTimeout(wall_budget_s, time.perf_counter() - started)
+    log = HistoryLog(p.duration, history_dt, N_AIRCRAFT_LOG)
+    t, status = fly_slices(fly_aircraft, x, u, stats, log, 0.0, phase, p.aircraft, p.core, WallClock(wall_budget_s))
     if history_dt:
-        if n_logged >= len(log):
-            log = np.vstack([log, np.full((1, N_AIRCRAFT_LOG), np.nan)])
-        write_aircraft_row(log, n_logged, t, x, u, p.aircraft, p.core)
-        n_logged += 1
+        log.make_room()
+        write_aircraft_row(log.rows, log.n, t, x, u, p.aircraft, p.core)
+        log.n += 1
     final = np.full((1, N_AIRCRAFT_LOG), np.nan)
     write_aircraft_row(final, 0, t, x, u, p.aircraft, p.core)
     end = dict(zip(AircraftLogRow._fields, final[0]))
@@ -84,6 +65,7 @@ def run_aircraft(vehicle, history_dt=None, wall_budget_s=None, trim_result=None)
         summary["trim"] = trim_result.as_dict()
     history = None
     if history_dt:
-        history = pd.DataFrame(to_output(AIRCRAFT_HISTORY_COLUMNS,
-                                         dict(zip(AircraftLogRow._fields, log[:n_logged].T))))
+        import pandas as pd     # for a history only: a worker process imports no pandas
+
+        history = pd.DataFrame(to_output(AIRCRAFT_HISTORY_COLUMNS, dict(zip(AircraftLogRow._fields, log.filled().T))))
     return FlightResult(summary, history)

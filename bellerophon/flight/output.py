@@ -164,7 +164,7 @@ MARGIN_COLUMNS = (
     _c("min_delay_margin_s", "s", "smallest TVC-loop delay margin along the ascent"),
 )
 """Summary columns that ``bellerophon montecarlo --margins`` adds to a launcher's runs
-(:func:`bellerophon.analysis.margins.flight_with_margins`; a flight function lists the columns
+(:func:`bellerophon.linear.slices.flight_with_margins`; a flight function lists the columns
 it adds in its ``extra_columns`` attribute)."""
 
 

@@ -9,9 +9,6 @@ ignition. The orbit is taken from the inertial state at the end of the flight: t
 or the end of its separation coast (docs/model.md §9).
 """
 import math
-import time
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,33 +18,21 @@ from bellerophon.core.earth import ecef_to_geodetic, eci_to_ecef_position
 from bellerophon.core.integrate import fly_phase
 from bellerophon.core.log import N_LOG, LogRow, write_log_row
 from bellerophon.core.orbit import orbit_elements
-from bellerophon.core.state import (COAST, IMPACT, IMPULSE, LOG_FULL, LOSS_OF_CONTROL, MASS, N_CMD, N_STATS,
-                                    NON_FINITE, PHASE_END, POWERED, Q_B2I, R_ECI, S_MAX_ALPHA, S_MAX_ATT_ERR,
-                                    S_MAX_ALPHA_AIR, S_MAX_DELTA, S_MAX_QBAR, S_MAX_QBAR_ALPHA, S_SAT_TIME, SLICE_END,
-                                    TVC_Y, TVC_Z, V_ECI, W_BI_B)
-from bellerophon import signals
-from bellerophon.errors import FlightTimeout, InputError
+from bellerophon.core.state import (COAST, IMPACT, IMPULSE, LOSS_OF_CONTROL, MASS, N_CMD, N_STATS, NON_FINITE,
+                                    PHASE_END, POWERED, Q_B2I, R_ECI, S_MAX_ALPHA, S_MAX_ALPHA_AIR, S_MAX_ATT_ERR,
+                                    S_MAX_DELTA, S_MAX_QBAR, S_MAX_QBAR_ALPHA, S_SAT_TIME, TVC_Y, TVC_Z, V_ECI,
+                                    W_BI_B)
+from bellerophon.errors import InputError
 from bellerophon.flight import footprint
-from bellerophon.flight.history import MAX_HISTORY_ROWS, check_history_dt
+from bellerophon.flight.aircraft_flight import run_aircraft
+from bellerophon.flight.history import check_history_dt
 from bellerophon.flight.output import HISTORY_COLUMNS, summary_columns, to_output
+from bellerophon.flight.slices import FlightResult, HistoryLog, WallClock, fly_slices
 from bellerophon.params import pack
 from bellerophon.params.types import Phase
-
-if TYPE_CHECKING:
-    import pandas
+from bellerophon.vehicle import load_vehicle
 
 TERMINAL = {IMPACT: "impact", LOSS_OF_CONTROL: "loss_of_control", NON_FINITE: "non_finite"}
-SLICE_STEPS = 4000
-"""RK4 steps per call of the compiled loop (a few milliseconds): between calls the flight checks
-its wall-time budget and Python delivers Ctrl-C."""
-_LOG_BLOCK = 4096
-
-
-@dataclass
-class FlightResult:
-    """Summary (schema.summary_columns) and, when asked for, the history (schema.HISTORY_COLUMNS)."""
-    summary: dict
-    history: "pandas.DataFrame | None"      # pandas is imported for a history only: worker processes need none
 
 
 class _Flight:
@@ -60,27 +45,17 @@ class _Flight:
         self.t = 0.0
         self.stats = np.zeros(N_STATS)
         self.history_dt = history_dt
-        rows = min(int(p.max_flight_time / history_dt) + 64, _LOG_BLOCK) if history_dt else 1
-        self.log = np.full((rows, N_LOG), np.nan)
-        self.n_logged = 0
+        self.log = HistoryLog(p.max_flight_time, history_dt, N_LOG)
         self.status, self.reason = None, ""
-        self.started = time.perf_counter()
-        self.budget = wall_budget_s
+        self.clock = WallClock(wall_budget_s)
         self.released = {}          # stage k -> the state it separated with (flight/footprint.py, §6.3)
         self.point_mass = point_mass
-
-    def _grow_log(self):
-        if len(self.log) >= MAX_HISTORY_ROWS:
-            raise InputError(None, "history", f"more than {MAX_HISTORY_ROWS:,} rows; use a larger --history-dt")
-        bigger = np.full((min(2 * len(self.log), MAX_HISTORY_ROWS), N_LOG), np.nan)
-        bigger[:self.n_logged] = self.log[:self.n_logged]
-        self.log = bigger
 
     def phase(self, kind, k, t_end, t_ign=0.0, apo_lead=-1.0):
         """Fly stage k's configuration until t_end (or the event); returns the phase status.
 
-        The compiled loop flies :data:`SLICE_STEPS` steps per call; between calls the wall-time
-        budget is checked (:class:`~bellerophon.errors.FlightTimeout`) and the log grows.
+        Flown in slices (:func:`bellerophon.flight.slices.fly_slices`): the wall-time budget and
+        the history cap are checked between them.
         """
         p = self.p
         if self.point_mass:
@@ -95,20 +70,8 @@ class _Flight:
                       steps_per_tick=p.steps_per_tick, apoapsis_lead=apo_lead,
                       log_every=max(1, round(self.history_dt / tick_dt)) if self.history_dt else 0,
                       point_mass=self.point_mass)
-        t0, tick = self.t, 0
-        while True:
-            self.t, status, self.n_logged, tick = fly_phase(
-                self.x, self.u, self.stats, self.log, self.n_logged, t0, tick, SLICE_STEPS, phase,
-                p.stages[k - 1], p.core)
-            signals.check()                     # an interruption a destructor swallowed
-            if status == LOG_FULL:
-                self._grow_log()
-            elif status != SLICE_END:
-                break
-            if self.budget is not None:
-                spent = time.perf_counter() - self.started
-                if spent > self.budget:
-                    raise FlightTimeout(self.budget, spent)
+        self.t, status = fly_slices(fly_phase, self.x, self.u, self.stats, self.log, self.t, phase,
+                                    p.stages[k - 1], p.core, self.clock)
         if status in TERMINAL:
             self.status = TERMINAL[status]
             self.reason = f"{TERMINAL[status].replace('_', ' ')} at t = {self.t:.2f} s during stage {k} " + \
@@ -146,9 +109,15 @@ def run_flight(vehicle, history_dt=None, wall_budget_s=None, dof=6):
     if vehicle.kind == "aircraft":
         if dof != 6:
             raise InputError(None, "--dof", f"6 for an aircraft (the point-mass mode is a launcher's), got {dof!r}")
-        from bellerophon.flight.aircraft_flight import run_aircraft
         return run_aircraft(vehicle, history_dt, wall_budget_s)
     return fly(pack(vehicle), history_dt, wall_budget_s, dof)
+
+
+def run_nominal(vehicle_dir=None, overrides=(), history_dt=0.1, dof=6):
+    """Load a vehicle (default B1), apply ``KEY=VALUE`` overrides (or a ``{key: value}`` mapping)
+    and fly it once; returns (vehicle, :class:`FlightResult`). Arguments as :func:`run_flight`."""
+    vehicle = load_vehicle(vehicle_dir, overrides)
+    return vehicle, run_flight(vehicle, history_dt=history_dt, dof=dof)
 
 
 def fly(p, history_dt=None, wall_budget_s=None, dof=6):
@@ -185,15 +154,14 @@ def fly(p, history_dt=None, wall_budget_s=None, dof=6):
             f.separate(k)
     last = n if f.status is None else k
     if history_dt:
-        if f.n_logged >= len(f.log):
-            f._grow_log()
+        f.log.make_room()
         final = Phase(kind=COAST, stage=last, t_ignition=0.0, t_end=f.t, tick=p.tick_coast,
                       steps_per_tick=p.steps_per_tick, apoapsis_lead=-1.0, log_every=0, point_mass=f.point_mass)
-        write_log_row(f.log, f.n_logged, f.t, f.x, f.u, final, p.stages[last - 1], p.core,
+        write_log_row(f.log.rows, f.log.n, f.t, f.x, f.u, final, p.stages[last - 1], p.core,
                       math.nan, math.nan, math.nan, (0.0, 0.0, 0.0))
-        f.n_logged += 1
+        f.log.n += 1
     summary = _summary(f, n, per_stage, p)
-    history = _history(f.log[:f.n_logged]) if history_dt else None
+    history = _history(f.log.filled()) if history_dt else None
     return FlightResult(summary, history)
 
 

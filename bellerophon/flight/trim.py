@@ -17,7 +17,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from bellerophon.core.aircraft import evaluate_aircraft
 from bellerophon.core.state import Q_B2I, R_ECI, V_ECI, W_BI_B
@@ -25,6 +24,7 @@ from bellerophon.constants import G0, OMEGA_EARTH
 from bellerophon.core.vec import add3, cross3, dcm_from_quat, mat_vec, scale3, sub3
 from bellerophon.errors import InputError
 from bellerophon.params.pack import si_section
+from bellerophon.params.pack_aircraft import aircraft_models, initial_state
 
 RESIDUAL_TOL = 1e-10        # largest |u̇|, |ẇ| [m/s²] and |q̇| [rad/s²] of a trim
 ALPHA_RANGE_DEG = (-10.0, 25.0)
@@ -100,7 +100,7 @@ def _lift_shortfall(state, z, aircraft, core):
 
 def trim(vehicle, speed=None, alt=None):
     """Trim ``vehicle`` (an aircraft) at its [initial] condition, or at ``speed`` [m/s] and ``alt`` [m]."""
-    from bellerophon.params.pack_aircraft import aircraft_models, initial_state
+    from scipy.optimize import least_squares    # here, not at the top: a launcher's flight needs no scipy.optimize
 
     changes = {}
     if speed is not None:
@@ -165,29 +165,6 @@ def trim(vehicle, speed=None, alt=None):
     return Trim(alpha=float(z[0]), pitch=float(z[0] + gamma), controls=controls, thrust=float(out.thrust),
                 residual=res, lateral_residual=float(max(abs(d[1]), abs(d[3]), abs(d[5]))),
                 airspeed=init["airspeed"], alt=init["alt"])
-
-
-def command(args):
-    """``bellerophon trim VEHICLE_DIR [--speed-m-per-s V] [--alt-m H] [--set ...] [--out DIR]``:
-    prints the trim and writes ``trim.json``; no trim is exit 2 (one line naming the limit)."""
-    import sys
-
-    from bellerophon.flight.nominal import load_nominal
-    from bellerophon.tables import prepare_out_dir, write_json
-
-    vehicle = load_nominal(args.vehicle_dir, args.set)
-    if vehicle.kind != "aircraft":
-        raise InputError(vehicle.source, "kind", "an aircraft (kind = \"aircraft\"): a launcher has no trim")
-    out = prepare_out_dir(args.out)
-    t = trim(vehicle, args.speed_m_per_s, args.alt_m)
-    d = t.as_dict()
-    print(f"{vehicle.data.get('name', '')}: trimmed at {d['airspeed_m_per_s']:.3f} m/s, {d['alt_m']:.1f} m\n"
-          f"  alpha {d['alpha_deg']:.6f} deg, pitch {d['pitch_deg']:.6f} deg, elevator {d['elevator_deg']:.6f} deg\n"
-          f"  throttle {d['throttle1_ratio']:.6f}, thrust {d['thrust_kN']:.3f} kN\n"
-          f"  residual {d['residual']:.2e} (u-dot, w-dot [m/s2], q-dot [rad/s2]); lateral {d['lateral_residual']:.2e}")
-    path = write_json(dict(d, vehicle_file=str(vehicle.source), overrides=list(args.set)), out / "trim.json")
-    print(f"wrote {path}; bellerophon nominal {args.vehicle_dir} --trim-file {path} starts from it", file=sys.stderr)
-    return 0
 
 
 def read_trim_file(path, vehicle):

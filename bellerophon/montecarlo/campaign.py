@@ -16,7 +16,7 @@ path (``stage1.isp_vac_s``, ``stage2.mass_properties.cg_offset_y_m``) and says h
     success_ratio = 0.9986            # required probability of success
     confidence_ratio = 0.90           # confidence at which it must be demonstrated
     statuses = ["orbit"]              # flight statuses that can count as a success
-    [requirement.min]                 # lower bounds on summary columns (schema.summary_columns)
+    [requirement.min]                 # lower bounds on summary columns (results.requirement)
     periapsis_alt_km = 300.0
     [requirement.max]                 # upper bounds (optional)
     tvc_saturated_time_s = 5.0
@@ -42,7 +42,7 @@ Everything is checked at load, before any run starts: an unknown table or key, a
 path that is not a numeric key of the vehicle, a negative sigma, an unknown distribution or mode,
 malformed TOML, more runs than one campaign may hold (:data:`~bellerophon.montecarlo.runset.MAX_RUNS`;
 :data:`~bellerophon.montecarlo.sampling.LHS_MAX_RUNS` for a Latin hypercube). The ``[requirement]``
-table is read by :func:`bellerophon.montecarlo.requirement.parse_requirement`. Each problem is one
+table is read by :func:`bellerophon.results.requirement.parse_requirement`. Each problem is one
 :class:`~bellerophon.errors.InputError` naming the campaign file and the key.
 """
 from __future__ import annotations
@@ -55,13 +55,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from bellerophon.errors import InputError
-from bellerophon.montecarlo.checks import number, require, unknown
+from bellerophon.checks import number, require, unknown
 from bellerophon.montecarlo.distributions import REGISTRY, parameter_keys, where
-from bellerophon.montecarlo.requirement import Requirement, parse_requirement
+from bellerophon.results.requirement import Requirement, parse_requirement
 from bellerophon.montecarlo.runset import MAX_RUNS
 from bellerophon.montecarlo.sampling import LHS_MAX_RUNS
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_CAMPAIGN = Path("campaigns") / "default.toml"
 
 MODES = ("add", "scale", "set")
 SAMPLINGS = ("random", "lhs")
@@ -130,8 +131,8 @@ class Campaign:
     """A loaded, validated campaign (with its vehicle).
 
     ``sampling`` is ``random`` or ``lhs`` for a campaign file, and ``grid`` for a parameter sweep
-    built from the command line (:mod:`bellerophon.montecarlo.sweep`), whose ``dispersions`` are
-    its grid axes (:class:`~bellerophon.montecarlo.sweep.GridAxis`) and whose ``source`` is None.
+    built from the command line (:mod:`bellerophon.studies.sweep`), whose ``dispersions`` are
+    its grid axes (:class:`~bellerophon.studies.sweep.GridAxis`) and whose ``source`` is None.
     """
 
     source: Path | None
@@ -277,7 +278,7 @@ def _dotted(table, prefix=""):
     return out
 
 
-def load_campaign(path, vehicle=None):
+def load_campaign(path, vehicle=None, extra_columns=()):
     """Load and validate a campaign file.
 
     Parameters
@@ -286,6 +287,10 @@ def load_campaign(path, vehicle=None):
         The campaign TOML file.
     vehicle : Vehicle, optional
         Use this vehicle instead of loading the one the campaign names.
+    extra_columns : sequence of str
+        The summary columns the runs' flight function adds (its ``extra_columns``: with
+        ``montecarlo --margins``, ``flight_with_margins.extra_columns``), which the requirement
+        may then bound (:func:`bellerophon.results.requirement.parse_requirement`).
 
     Returns
     -------
@@ -363,8 +368,19 @@ def load_campaign(path, vehicle=None):
         seen[d.path] = i
         loaded.append(d)
 
-    requirement = parse_requirement(file, data.get("requirement", {}), vehicle.n_stages)
+    requirement = parse_requirement(file, data.get("requirement", {}), vehicle.n_stages,
+                                    extra_columns=extra_columns, margin_limits=vehicle.data.get("margins"))
     return Campaign(source=file.resolve(), name=name, vehicle=vehicle, runs=runs, seed=seed,
                     dispersions=tuple(loaded), requirement=requirement, sampling=sampling,
                     run_timeout_s=timeout, history_dt_s=history_dt, chunk_runs=chunk,
                     description=description, text=text, base=base)
+
+
+def resolve_campaign(path):
+    """A campaign file: as given (relative to the cwd), else relative to the repository root
+    (None: :data:`DEFAULT_CAMPAIGN`)."""
+    p = Path(path if path is not None else DEFAULT_CAMPAIGN).expanduser()
+    if p.is_absolute() or p.exists():
+        return p
+    alt = REPO_ROOT / p
+    return alt if alt.exists() else p

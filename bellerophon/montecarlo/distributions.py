@@ -24,7 +24,7 @@ import numpy as np
 from scipy import special
 
 from bellerophon.errors import InputError
-from bellerophon.montecarlo.checks import number, require
+from bellerophon.checks import number, require
 
 #: dist name -> distribution class
 REGISTRY = {}

@@ -1,10 +1,9 @@
 """The output directory (``--out``): one campaign at a time, and earlier results kept until the
 new ones are complete.
 
-* Lock: a campaign holds an exclusive ``fcntl.flock`` on ``OUT/.lock`` (which holds its PID)
-  from before it writes anything until it ends; the kernel releases it when the process exits,
-  however it exits. A second campaign on the same directory is refused at once with one
-  :class:`~bellerophon.errors.InputError` naming the directory and the PID that holds it.
+* Lock: a campaign holds the exclusive lock of ``OUT`` (:func:`bellerophon.rundir.locked`) from
+  before it writes anything until it ends; a second command on the same directory is refused at
+  once, naming the process that holds it.
 * Staging: when ``OUT`` already holds results (any of :data:`OUTPUT_FILES` or chunks), a new run
   writes everything (chunks, manifest, tables) in a fresh ``OUT/.staging-NANOSECONDS/`` beside
   them, and only once it is complete are the earlier files replaced (:func:`finish`: moved aside,
@@ -15,41 +14,17 @@ new ones are complete.
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import shutil
 import time
 from pathlib import Path
 
-from bellerophon.errors import InputError
 from bellerophon.montecarlo.chunks import CHUNK_DIR
+from bellerophon.rundir import STAGING_PREFIX
 
-LOCK = ".lock"
-STAGING_PREFIX = ".staging-"
 OUTPUT_FILES = ("runs.parquet", "runs.csv", "history.parquet", "summary.json", "inputs.parquet",
                 "errors.txt", "manifest.json")
 """What a campaign leaves in its directory (besides ``chunks/``); the manifest last."""
-
-
-@contextlib.contextmanager
-def locked(out):
-    """Hold the exclusive lock of the output directory ``out`` (which must exist)."""
-    import fcntl
-
-    path = Path(out) / LOCK
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
-            raise InputError(out, "--out", f"a directory no other campaign is writing (process {holder} "
-                             f"holds its lock {path}; wait for it to end or choose another --out)") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        yield
-    finally:
-        os.close(fd)                              # releases the lock
 
 
 def stagings(out):

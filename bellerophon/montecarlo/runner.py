@@ -21,7 +21,7 @@
    ``run_id``, so the table is the same whatever the jobs, backend, chunking, resume or ``--runs``
    subset; then ``errors.txt`` (tracebacks of runs that raised), the optional ``history.parquet``
    (long format), the products of :attr:`RunOptions.products` (a sweep's figures), ``summary.json``
-   (:mod:`~bellerophon.montecarlo.stats`) and the final manifest.
+   (:mod:`~bellerophon.results.stats`) and the final manifest.
 
 Failures are rows (:mod:`~bellerophon.montecarlo.worker`): ``error``, ``non_finite``, ``timeout``.
 """
@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bellerophon import signals
+from bellerophon import rundir, signals
 from bellerophon.errors import InputError
 from bellerophon.montecarlo import backends, crash, manifest, outdir
 from bellerophon.montecarlo.campaign import Campaign, load_campaign
@@ -239,7 +239,9 @@ def run_campaign(campaign_or_path, options=None, /, **settings):
     """
     t_start = time.perf_counter()
     options = dataclasses.replace(options or RunOptions(), **settings)
-    campaign = campaign_or_path if isinstance(campaign_or_path, Campaign) else load_campaign(campaign_or_path)
+    if not isinstance(campaign_or_path, Campaign):
+        campaign_or_path = load_campaign(campaign_or_path, extra_columns=getattr(options.flight, "extra_columns", ()))
+    campaign = campaign_or_path
     setup = resolve(campaign, options)
     if options.out_dir is None:
         with tempfile.TemporaryDirectory(prefix="bellerophon-mc-") as tmp:
@@ -262,7 +264,7 @@ class _Run:
 
     def go(self):
         s = self.setup
-        with outdir.locked(self.out):
+        with rundir.locked(self.out):
             if self.resume:
                 self.run_dir = outdir.resume_dir(self.out)
                 manifest.check_resume(self.run_dir / "manifest.json", self.campaign, s.history_dt_s, s.files, s.dof)
@@ -393,7 +395,7 @@ class _Run:
         write_json(manifest.manifest(self.campaign, self.setup, state, extra), self.run_dir / "manifest.json")
 
     def _assemble(self):
-        from bellerophon.montecarlo.stats import summarize
+        from bellerophon.results.stats import summarize
 
         s, d = self.setup, self.run_dir
         table, tracebacks = assemble_runs(d / CHUNK_DIR, self.stems, s.target, self.campaign, self.numeric,

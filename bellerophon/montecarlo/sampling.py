@@ -17,7 +17,7 @@ Every number is a pure function of (master seed, run id, dispersion path):
   never a per-run stream), and the run's uniform places it inside the stratum. An LHS draw depends
   on the campaign's run count as well (a Latin hypercube is a property of the whole set), but still
   on nothing about how the runs are executed;
-* a grid (``sampling = "grid"``, a parameter sweep: :mod:`bellerophon.montecarlo.sweep`) draws
+* a grid (``sampling = "grid"``, a parameter sweep: :mod:`bellerophon.studies.sweep`) draws
   nothing: run ``k >= 1`` flies grid point ``k - 1``, counted row-major over the axes (the last
   axis varies fastest, :func:`grid_indices`), each axis holding its own list of values;
 * run 0 is the undispersed nominal: its inputs are the vehicle file's values.

@@ -100,9 +100,8 @@ def flight_kwargs(opts):
 def numeric_columns(n_stages, flight=None):
     """The summary columns of a row other than status and reason, and those a flight function
     adds (its ``extra_columns``, e.g. the margins of ``montecarlo --margins``)."""
-    from bellerophon.flight.output import summary_columns
-    return ([c.name for c in summary_columns(n_stages) if c.name not in ("status", "reason")]
-            + list(getattr(flight, "extra_columns", ())))
+    from bellerophon.results.requirement import requirement_columns
+    return requirement_columns(n_stages, getattr(flight, "extra_columns", ()))
 
 
 def preload():

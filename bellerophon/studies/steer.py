@@ -1,4 +1,4 @@
-"""``bellerophon steer``: generate the pitch program for a target orbit instead of tuning it by hand.
+"""Steering generation (`bellerophon steer`): the pitch program for a target orbit, instead of one tuned by hand.
 
 The free parameters are the pitch angles of chosen rows of the vehicle's steering table (the
 times stay) and, for every stage ignited at apoapsis, its ``ignition_apoapsis_lead_ratio``.
@@ -20,7 +20,6 @@ and 6DOF results printed are flown from that written copy.
 """
 import math
 import shutil
-import sys
 import time
 from dataclasses import dataclass
 
@@ -28,11 +27,10 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from bellerophon.errors import InputError
-from bellerophon.flight.nominal import load_nominal
 from bellerophon.flight.simulate import fly, run_flight
 from bellerophon.params import pack
-from bellerophon.vehicle import load_vehicle
 from bellerophon.tables import prepare_out_dir, write_json, write_text
+from bellerophon.vehicle import load_vehicle
 
 SCALE_KM = 10.0          # residual scale of periapsis and apoapsis [km]
 SCALE_INC_DEG = 0.1      # of inclination [deg]
@@ -183,52 +181,61 @@ def _set_toml_value(text, table, key, value):
     raise InputError(None, f"{table}.{key}", "a key of the vehicle file")
 
 
-def command(args):
-    """``bellerophon steer``: returns 0, or 1 if the 6DOF check does not reach orbit."""
-    vehicle = load_nominal(args.vehicle_dir, args.set)
-    target = Target(args.periapsis_km, args.apoapsis_km, args.inclination_deg, args.max_alpha_air_deg,
-                    args.max_qbar_alpha_Pa_deg)
+@dataclass(frozen=True)
+class Steering:
+    """What :func:`steer` found and wrote."""
+    knots_s: list               # the free rows' times [s]
+    pitch_deg: list             # their optimised pitch
+    leads: dict                 # stage -> ignition_apoapsis_lead_ratio
+    summary_3dof: dict          # flown from the written vehicle
+    summary_6dof: dict
+    converged: bool
+    message: str
+    flights_3dof: int
+    cost: float
+    elapsed_s: float
+    vehicle_dir: object         # OUT/vehicle
+    steering_csv: object        # OUT/steering.csv
+    result_json: object         # OUT/steer.json
+
+
+def steer(vehicle, target, out, knots_s=None, start_pitch_deg=None, max_flights=400, log=None):
+    """Optimise ``vehicle``'s pitch program for ``target`` (:class:`Target`), fly the result in
+    3DOF and 6DOF from the written copy, and write OUT/vehicle/, OUT/steering.csv and
+    OUT/steer.json into the directory ``out`` (created once the arguments are checked); returns
+    a :class:`Steering`."""
     if not 0 < target.periapsis_alt_km <= target.apoapsis_alt_km < 1e5:
         raise InputError(None, "--periapsis-km/--apoapsis-km", "0 < periapsis <= apoapsis < 100000 km, got "
                          f"{target.periapsis_alt_km:g} and {target.apoapsis_alt_km:g}")
-    if args.max_flights < 10:
-        raise InputError(None, "--max-flights", f"at least 10 flights, got {args.max_flights}")
-    out = prepare_out_dir(args.out)
-    knots = [float(v) for v in args.knots_s.split(",")] if args.knots_s else None
-    problem = Problem.of(vehicle, knots)
+    if max_flights < 10:
+        raise InputError(None, "--max-flights", f"at least 10 flights, got {max_flights}")
+    problem = Problem.of(vehicle, knots_s)
+    out = prepare_out_dir(out)
     start = None
-    if args.start_pitch_deg is not None:
-        start = np.concatenate([np.full(len(problem.rows), args.start_pitch_deg), problem.x0()[len(problem.rows):]])
+    if start_pitch_deg is not None:
+        start = np.concatenate([np.full(len(problem.rows), start_pitch_deg), problem.x0()[len(problem.rows):]])
     t0 = time.perf_counter()
-
-    def log(text):
-        print(text, file=sys.stderr)
-
-    print(f"steer: {len(problem.rows)} pitch knots at t = {', '.join(f'{problem_t:g}' for problem_t in _row_times(problem))} s"
-          + (f", apoapsis ignition lead of stage(s) {', '.join(map(str, problem.lead_stages))}" if problem.lead_stages else ""),
-          file=sys.stderr)
-    x, s3, res, flights = optimise(problem, target, start, args.max_flights, log)
+    if log is not None:
+        log(f"steer: {len(problem.rows)} pitch knots at t = {', '.join(f'{t:g}' for t in _row_times(problem))} s"
+            + (f", apoapsis ignition lead of stage(s) {', '.join(map(str, problem.lead_stages))}"
+               if problem.lead_stages else ""))
+    x, s3, res, flights = optimise(problem, target, start, max_flights, log)
     vehicle_dir = _write_vehicle(vehicle, problem, x, out, _steering_csv(vehicle, problem, x, target))
     written = load_vehicle(vehicle_dir)           # the check flies what was written
     s3, s6 = run_flight(written, dof=3).summary, run_flight(written, dof=6).summary
     elapsed = time.perf_counter() - t0
-    shutil.copyfile(vehicle_dir / vehicle.get("guidance.steering_table"), out / "steering.csv")
+    csv_path = out / "steering.csv"
+    shutil.copyfile(vehicle_dir / vehicle.get("guidance.steering_table"), csv_path)
+    leads = dict(zip(problem.lead_stages, map(float, x[len(problem.rows):])))
     result = {"target": target.__dict__, "knots_s": _row_times(problem), "pitch_deg": list(x[:len(problem.rows)]),
-              "ignition_apoapsis_lead_ratio": dict(zip(map(str, problem.lead_stages), x[len(problem.rows):])),
+              "ignition_apoapsis_lead_ratio": {str(k): v for k, v in leads.items()},
               "flights_3dof": flights, "cost": float(2 * res.cost),
               "optimizer_message": res.message, "summary_3dof": s3, "summary_6dof": s6, "elapsed_s": elapsed}
-    write_json(result, out / "steer.json")
-    print(f"{'converged' if res.success else 'stopped'}: {res.message} ({flights} 3DOF flights, {elapsed:.1f} s)")
-    print("pitch knots: " + ", ".join(f"t = {t:g} s: {p:.3f} deg" for t, p in zip(_row_times(problem), x)))
-    for k, lead in zip(problem.lead_stages, x[len(problem.rows):]):
-        print(f"stage {k} ignition_apoapsis_lead_ratio: {lead:.4f}")
-    for label, s in (("3DOF", s3), ("6DOF", s6)):
-        print(f"{label}: {s['status']}, {s['periapsis_alt_km']:.2f} x {s['apoapsis_alt_km']:.2f} km, "
-              f"i = {s['inclination_deg']:.3f} deg, max alpha (air) {s['max_alpha_air_deg']:.1f} deg, "
-              f"max qbar*alpha {s['max_qbar_alpha_Pa_deg']:.0f} Pa deg")
-    print(f"wrote {out / 'steering.csv'}, {out / 'steer.json'} and {vehicle_dir}/ "
-          f"(fly it: bellerophon nominal {vehicle_dir})")
-    return 0 if s6["status"] == "orbit" else 1
+    json_path = write_json(result, out / "steer.json")
+    return Steering(knots_s=_row_times(problem), pitch_deg=[float(v) for v in x[:len(problem.rows)]], leads=leads,
+                    summary_3dof=s3, summary_6dof=s6, converged=bool(res.success), message=res.message,
+                    flights_3dof=flights, cost=float(2 * res.cost), elapsed_s=elapsed, vehicle_dir=vehicle_dir,
+                    steering_csv=csv_path, result_json=json_path)
 
 
 def _row_times(problem):

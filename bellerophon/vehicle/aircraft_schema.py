@@ -1,8 +1,8 @@
-"""The schema of an aircraft's ``vehicle.toml`` (``kind = "aircraft"``, docs/model.md §16).
+"""The schema of an aircraft's ``vehicle.toml`` (``kind = "aircraft"``, docs/model.md §16) and its checks.
 
-Same rules as a launcher's file (bellerophon/vehicle/loader.py): every key carries its unit,
-every number has a physical range (:class:`~bellerophon.vehicle.loader.Num`), and the same
-``--set`` paths and campaign dispersions apply. Sections::
+Same rules as a launcher's file (:mod:`bellerophon.vehicle.launcher_schema`): every key carries its
+unit, every number has a physical range (:class:`~bellerophon.vehicle.schema.Num`), and the same
+``--set`` paths and campaign dispersions apply; :func:`validate` checks a whole file. Sections::
 
     [initial]      where and how the flight starts: trimmed (start_mode = "trim") or as given
     [environment]  round (rotating WGS84) or flat Earth, atmosphere, gravity, wind
@@ -14,13 +14,14 @@ every number has a physical range (:class:`~bellerophon.vehicle.loader.Num`), an
     [pilot]        the input table (held values) and whether it adds to the trim
     [simulation]   tick rate, steps per tick, duration
 """
-from bellerophon.core.model_ids import AERO_MODELS, ATMOSPHERE_MODELS, ENGINE_MODELS, FLAT_EARTH_GRAVITY
+from bellerophon.core.model_ids import (AERO_DERIVATIVES, AERO_MODELS, ATMOSPHERE_MODELS, ENGINE_MODELS, ENGINE_PROPELLER,
+                                        FLAT_EARTH_GRAVITY, GRAVITY_CONSTANT, GRAVITY_MODELS, ROUND_EARTH_GRAVITY)
+from bellerophon.errors import InputError
 
-from .schema import ANGLE, BODY_RATE, RATE, SCALE, WIND, Num, choice
+from .schema import ANGLE, BODY_RATE, RATE, SCALE, WIND, Num, check_section, choice
 
 DERIVATIVE = Num(-1e3, 1e3)            # per rad (or per unit of the rate's non-dimensional form)
 SURFACE = Num(-90.0, 90.0)             # deg
-ROUND_EARTH_GRAVITY = ("point", "j2", "none")
 
 AIRCRAFT_SECTIONS = {
     "": {"name": "str", "description": "str", "kind": choice("aircraft")},
@@ -35,7 +36,7 @@ AIRCRAFT_SECTIONS = {
     "environment": {
         "earth_model": choice("round", "flat"), "atmosphere_model": choice(*ATMOSPHERE_MODELS),
         "density_scale": SCALE, "density_fixed_kg_per_m3": Num(0.0, 100.0),
-        "gravity_model": choice(*sorted(set(ROUND_EARTH_GRAVITY) | set(FLAT_EARTH_GRAVITY))),
+        "gravity_model": choice(*sorted(GRAVITY_MODELS)),     # cross_checks: the ones of the earth_model
         "gravity_fixed_m_per_s2": Num(0.0, 100.0), "wind_table": "table",
         "wind_north_offset_m_per_s": WIND, "wind_east_offset_m_per_s": WIND,
     },
@@ -94,15 +95,29 @@ PILOT_TABLE = ({"t_s": Num(0.0, 1e6), "elevator_deg": SURFACE, "aileron_deg": SU
 added to the trim (inputs_mode = "relative_to_trim")."""
 
 
-def cross_checks(file, data, error):
-    """Checks between keys of an aircraft file; ``error(key, expected)`` raises."""
+def _name(models, model_id):
+    """The name of ``model_id`` in ``models`` ({name: id} of core.model_ids)."""
+    return next(name for name, i in models.items() if i == model_id)
+
+
+CONSTANT_GRAVITY = _name(GRAVITY_MODELS, GRAVITY_CONSTANT)
+PROPELLER = _name(ENGINE_MODELS, ENGINE_PROPELLER)
+DERIVATIVES = _name(AERO_MODELS, AERO_DERIVATIVES)
+THRUST_ENGINES = tuple(name for name in ENGINE_MODELS if name != PROPELLER)
+
+
+def cross_checks(file, data):
+    """The checks between keys of an aircraft file (InputError naming ``file`` on the first problem)."""
+    def error(key, expected):
+        raise InputError(file, key, f"expected {expected}")
+
     env = data["environment"]
     flat = env["earth_model"] == "flat"
     allowed = FLAT_EARTH_GRAVITY if flat else ROUND_EARTH_GRAVITY
     if env["gravity_model"] not in allowed:
         error("environment.gravity_model", f"one of {' | '.join(allowed)} with earth_model = {env['earth_model']!r}")
-    if env["gravity_model"] == "constant" and not env.get("gravity_fixed_m_per_s2", 0.0) > 0.0:
-        error("environment.gravity_fixed_m_per_s2", "a positive number with gravity_model = 'constant'")
+    if env["gravity_model"] == CONSTANT_GRAVITY and not env.get("gravity_fixed_m_per_s2", 0.0) > 0.0:
+        error("environment.gravity_fixed_m_per_s2", f"a positive number with gravity_model = {CONSTANT_GRAVITY!r}")
     c = data["controls"]
     if not c["elevator_min_deg"] < c["elevator_max_deg"]:
         error("controls.elevator_max_deg", f"more than elevator_min_deg ({c['elevator_min_deg']:g})")
@@ -113,24 +128,54 @@ def cross_checks(file, data, error):
             error(f"controls.{key}", "a positive limit (a surface that cannot move: leave it out of the inputs)")
     for k in (1, 2):
         engine, propeller = data.get(f"engine{k}"), f"propeller{k}"
-        is_propeller = engine is not None and engine["engine_model"] == "propeller"
+        is_propeller = engine is not None and engine["engine_model"] == PROPELLER
         if is_propeller and propeller not in data:
             error(propeller, f"a table [{propeller}] (power_max_kW, power_flat_rated_alt_m, diameter_m, "
-                             f"efficiency_ratio, power_lapse_exponent_coeff) with engine{k}.engine_model = 'propeller'")
+                             f"efficiency_ratio, power_lapse_exponent_coeff) with engine{k}.engine_model = {PROPELLER!r}")
         if not is_propeller and propeller in data:
-            error(propeller, f"no [{propeller}] unless engine{k}.engine_model = 'propeller'")
+            error(propeller, f"no [{propeller}] unless engine{k}.engine_model = {PROPELLER!r}")
     if "fuel" in data:
         models = {data[f"engine{k}"]["engine_model"] for k in (1, 2) if f"engine{k}" in data}
-        for key, burns, kind in (("psfc_kg_per_kW_h", "propeller" in models, "a propeller engine"),
-                                 ("tsfc_g_per_kN_s", bool(models - {"propeller"}), "a thrust engine (constant_thrust, rcam)")):
+        for key, burns, kind in (("psfc_kg_per_kW_h", PROPELLER in models, "a propeller engine"),
+                                 ("tsfc_g_per_kN_s", bool(models - {PROPELLER}),
+                                  f"a thrust engine ({', '.join(THRUST_ENGINES)})")):
             if burns and key not in data["fuel"]:
                 error(f"fuel.{key}", f"the fuel consumption of {kind}: this aircraft has one")
             if not burns and key in data["fuel"]:
                 error(f"fuel.{key}", f"no {key} without {kind}")
         if not data["fuel"]["fuel_kg"] < data["mass"]["mass_kg"]:
             error("fuel.fuel_kg", f"less than mass.mass_kg ({data['mass']['mass_kg']:g}): the usable fuel is part of the mass")
-    needs = data["aero"]["aero_model"] == "stability_derivatives"
+    needs = data["aero"]["aero_model"] == DERIVATIVES
     if needs and "derivatives" not in data:
-        error("derivatives", "a table [derivatives] with aero_model = 'stability_derivatives'")
+        error("derivatives", f"a table [derivatives] with aero_model = {DERIVATIVES!r}")
     if not needs and "derivatives" in data:
         error("derivatives", f"no [derivatives] with aero_model = {data['aero']['aero_model']!r}")
+
+
+def optional_paths(data):
+    """The dotted paths of the optional keys an override may add to the tables of ``data``."""
+    for name, keys in AIRCRAFT_OPTIONAL.items():
+        if name and isinstance(data.get(name), dict):
+            yield from (f"{name}.{key}" for key in keys)
+
+
+def validate(file, data):
+    """Check every section and key of an aircraft's vehicle dictionary and the checks between
+    keys (:func:`cross_checks`); InputError naming ``file`` on the first problem; returns 0 (stages)."""
+    sections = dict(AIRCRAFT_SECTIONS, derivatives=DERIVATIVES_SECTION)
+    for name, spec in sections.items():
+        optional = AIRCRAFT_OPTIONAL.get(name, ())
+        if name == "":
+            check_section(file, "", data, spec, optional=optional)
+        elif name not in data:
+            if name in AIRCRAFT_OPTIONAL_SECTIONS or name == "derivatives":
+                continue
+            raise InputError(file, name, f"a required table [{name}] that is missing")
+        else:
+            check_section(file, name, data[name], spec, optional)
+    extra = set(data) - set(sections) - {"name", "description", "kind"}
+    if extra:
+        raise InputError(file, sorted(extra)[0], "an unknown table or key of an aircraft (allowed: "
+                                                 + ", ".join(s for s in sections if s) + ")")
+    cross_checks(file, data)
+    return 0

@@ -2,9 +2,13 @@
 
 A :class:`Num` is a numeric key's range in the unit of its suffix; :data:`KINDS` and
 :func:`choice` are the other kinds (strings, CSV tables, one of a set of names).
+:func:`check_section` checks one table of a vehicle file against its part of a schema.
 """
 import math
 from dataclasses import dataclass
+
+from bellerophon.errors import InputError
+from bellerophon.units import unit_of
 
 
 # --- value kinds ----------------------------------------------------------------------
@@ -85,3 +89,37 @@ DAMPING = Num(-1000.0, 1000.0)        # per rad: Cmq + Cm_alpha_dot, Clp
 RATE = Num(1.0, 10000.0)              # Hz: autopilot ticks
 DRAG_AREA = Num(0.0, 1000.0)          # m2: reference area of a falling spent body (0: no drag)
 DRAG_COEFF = Num(0.0, 10.0)           # -: its drag coefficient on that area
+WIND_TABLE = ({"alt_m": Num(-1000.0, 1e7), "wind_north_m_per_s": WIND, "wind_east_m_per_s": WIND}, "alt_m")
+"""The wind table of both vehicle kinds: ({column: range in its unit}, column that must increase strictly)."""
+
+
+# --- checks -----------------------------------------------------------------------------
+def check_value(file, path, value, kind):
+    """Raise InputError unless ``value`` is of ``kind`` (a :class:`Num`, a :data:`KINDS` name or a choice)."""
+    if isinstance(kind, Num):
+        if not kind.accepts(value):
+            raise InputError(file, path, f"expected {kind.expected(unit_of(path.rsplit('.', 1)[-1]))}, got {value!r}")
+        return
+    check, expected = KINDS[kind] if isinstance(kind, str) else kind
+    if not check(value):
+        raise InputError(file, path, f"expected {expected}, got {value!r}")
+
+
+def check_section(file, prefix, section, spec, optional=()):
+    """Check one table ``[prefix]`` against ``spec`` ({key: kind}): unit suffixes, no unknown key,
+    every value of its kind, every key not in ``optional`` present. Sub-tables of the top level
+    (``prefix`` empty) are left to their own checks."""
+    if not isinstance(section, dict):
+        raise InputError(file, prefix, "expected a table [" + prefix + "]")
+    for key in section:
+        path = f"{prefix}.{key}" if prefix else key
+        if isinstance(section[key], dict) and not prefix:
+            continue
+        if unit_of(key) is None:
+            raise InputError(file, path, "keys must end in a unit suffix (e.g. _m, _kg, _deg, _s, _scale)")
+        if key not in spec:
+            raise InputError(file, path, "an unknown key (allowed: " + ", ".join(sorted(spec)) + ")")
+        check_value(file, path, section[key], spec[key])
+    for key in spec:
+        if key not in section and key not in optional:
+            raise InputError(file, f"{prefix}.{key}" if prefix else key, "a required key that is missing")
