@@ -9,9 +9,11 @@ HELP = "TVC-loop gain, phase and delay margins along a launcher's nominal ascent
 def add_arguments(parser):
     add_vehicle_dir(parser, "a launcher's vehicle directory (default: the shipped B1)")
     parser.add_argument("--every-s", type=float, default=5.0, metavar="S",
-                        help="slice spacing in each burn (default 5 s)")
+                        help="slice spacing in each burn (default 5 s; at least one autopilot tick, and at most "
+                             "10,000 slices over the burns: a smaller spacing is refused, naming the smallest)")
     parser.add_argument("--at-s", type=float, action="append", default=[], metavar="T",
-                        help="also a slice at this time, with its Bode and Nichols plots (repeatable)")
+                        help="also a slice at this time, with its Bode and Nichols plots (repeatable; a time "
+                             "outside the nominal's burns is refused, naming them)")
     add_set(parser)
     add_out(parser, "out/margins")
 
@@ -24,7 +26,9 @@ def run(args):
     from bellerophon.errors import InputError
     from bellerophon.figures.common import save
     from bellerophon.figures.loops import bode_figure, margins_figure, nichols_figure
-    from bellerophon.linear.slices import margin_table, requirement_checks
+    from bellerophon.linear.slices import (MAX_SLICES, margin_table, open_loop_keys, refuse_open_loops,
+                                           requirement_checks, smallest_spacing)
+    from bellerophon.params import pack
     from bellerophon.rundir import command_output
     from bellerophon.tables import write_frame, write_json
     from bellerophon.vehicle import load_vehicle
@@ -34,6 +38,16 @@ def run(args):
         raise InputError(vehicle.source, "kind", "a launcher: the TVC loop is a launcher's (an aircraft: bellerophon modes)")
     if not (math.isfinite(args.every_s) and args.every_s > 0):
         raise InputError(None, "--every-s", f"a positive number of seconds, got {args.every_s!r}")
+    for t in args.at_s:
+        if not (math.isfinite(t) and t >= 0):
+            raise InputError(None, "--at-s", f"a time of the nominal's burns, at least 0 s, got {t!r}")
+    p = pack(vehicle)
+    refuse_open_loops(vehicle, open_loop_keys(p))
+    if args.every_s < smallest_spacing(p):
+        raise InputError(None, "--every-s", f"at least {smallest_spacing(p):.6g} s for this vehicle (one autopilot "
+                                            f"tick, {p.tick_powered:g} s, and at most {MAX_SLICES} slices over its "
+                                            f"{sum(st.motor.burn_time for st in p.stages):.2f} s of burns), "
+                                            f"got {args.every_s!r}")
     requirement = vehicle.data.get("margins", {})
     with command_output(args.out, "margins") as stage:
         table, loops = margin_table(vehicle, args.every_s, tuple(args.at_s))

@@ -21,21 +21,23 @@ def add_arguments(parser):
     add_vehicle_dir(parser, "a vehicle directory: an aircraft (modes about its trim) or a launcher (closed-loop "
                             "modes at --at-s times of its ascent; default: the shipped B1)")
     parser.add_argument("--at-s", type=float, action="append", default=[], metavar="T",
-                        help="launcher (required): a time of its nominal burns to take the modes at (repeatable)")
+                        help="launcher (required): a time of its nominal burns to take the modes at (repeatable; "
+                             "a time outside the burns is refused, and so is --at-s on an aircraft)")
     add_set(parser, example="initial.alt_m=12192")
     add_out(parser, "out/modes")
     parser.add_argument("--no-servos", action="store_true",
-                        help="leave the servo states out: the surface and throttle positions are the inputs")
+                        help="aircraft: leave the servo states out: the surface and throttle positions are the inputs")
     parser.add_argument("--no-plot", action="store_true", help="do not write pole_map.png")
     parser.add_argument("--identify-column", default=None, metavar="COLUMN",
-                        help="fly the vehicle as `nominal` does and identify zeta, omega_n from this history "
-                             "column (e.g. q_deg_per_s, airspeed_m_per_s, beta_deg) after the last pilot input")
+                        help="aircraft: fly the vehicle as `nominal` does and identify zeta, omega_n from this "
+                             "history column (e.g. q_deg_per_s, airspeed_m_per_s, beta_deg) after the last pilot "
+                             "input; the --identify-* options below need it")
     parser.add_argument("--identify-window-s", default=None, metavar="T0:T1",
                         help="the identification window [s] (default: from 0.5 s after the last pilot input change "
                              "to four periods of the nearest linear mode, or the end of the flight)")
     parser.add_argument("--identify-mode", default=None, metavar="NAME",
                         help="the linear mode to compare with (default: the oscillatory mode nearest in omega_n)")
-    parser.add_argument("--identify-baseline-degree", type=int, default=2, choices=(0, 1, 2, 3),
+    parser.add_argument("--identify-baseline-degree", type=int, default=None, choices=(0, 1, 2, 3),
                         help="degree of the polynomial baseline under the fitted damped sinusoid (default 2)")
 
 
@@ -43,9 +45,34 @@ def run(args):
     from bellerophon.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle_dir, args.set)
+    _refuse_what_does_not_apply(vehicle.kind, args)
     if vehicle.kind != "aircraft":
         return _launcher(vehicle, args)
     return _aircraft(vehicle, args)
+
+
+AIRCRAFT_ONLY = ("--no-servos", "--identify-column", "--identify-window-s", "--identify-mode",
+                 "--identify-baseline-degree")
+"""The options that apply to an aircraft only (refused on a launcher)."""
+
+
+def _refuse_what_does_not_apply(kind, args):
+    """Refuse, in one line, an option given for the other kind of vehicle, or an ``--identify-*``
+    option without ``--identify-column``."""
+    given = [flag for flag in AIRCRAFT_ONLY if getattr(args, flag[2:].replace("-", "_")) not in (None, False)]
+    if kind != "aircraft" and given:
+        raise InputError(None, given[0], "an option for an aircraft's modes, not a launcher's (a launcher takes "
+                                         f"--at-s, --set, --out, --no-plot), got {given[0]} on a {kind}")
+    if kind == "aircraft" and args.at_s:
+        raise InputError(None, "--at-s", "a launcher's option: an aircraft's modes are about its trim "
+                                         "(bellerophon trim, initial.*), got --at-s on an aircraft")
+    alone = [flag for flag in given if flag.startswith("--identify-")] if not args.identify_column else []
+    if kind == "aircraft" and alone:
+        raise InputError(None, alone[0], f"--identify-column COLUMN with it (the history column to identify), "
+                                         f"got {alone[0]} alone")
+    for t in args.at_s:
+        if not (math.isfinite(t) and t >= 0):
+            raise InputError(None, "--at-s", f"a time of the nominal's burns, at least 0 s, got {t!r}")
 
 
 def _window(text):
@@ -102,8 +129,8 @@ def _aircraft(vehicle, args):
                "modes": [dict(m.row(), eigenvector_magnitude=m.shape, eigenvector_phase_deg=m.phase_deg)
                          for m in found]}
         if args.identify_column:
-            idf, mode = identify(vehicle, found, args.identify_column, window, args.identify_mode,
-                                 args.identify_baseline_degree)
+            degree = 2 if args.identify_baseline_degree is None else args.identify_baseline_degree
+            idf, mode = identify(vehicle, found, args.identify_column, window, args.identify_mode, degree)
             print(format_identification(idf, mode))
             doc["identification"] = dict(idf.as_dict(), linear_mode=mode.name if mode else None,
                                          linear=mode.parameters() if mode else None)
@@ -174,12 +201,14 @@ def _launcher(vehicle, args):
 
     import pandas as pd
 
-    from bellerophon.linear.slices import launcher_modes
+    from bellerophon.linear.slices import launcher_modes, open_loop_keys, refuse_open_loops
+    from bellerophon.params import pack
     from bellerophon.rundir import command_output
     from bellerophon.tables import atomic_write, write_json
 
     if not args.at_s:
         raise InputError(None, "--at-s", "one or more times of the launcher's burns [s], e.g. --at-s 20 --at-s 70")
+    refuse_open_loops(vehicle, open_loop_keys(pack(vehicle)))      # the nominal would not be controlled either
     with command_output(args.out, "modes") as stage:
         rows = launcher_modes(vehicle, args.at_s)
         if not rows:

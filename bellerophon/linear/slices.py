@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from bellerophon.core.state import MASS, N_STATE_LAUNCHER, POWERED, Q_B2I, R_ECI, TVC_Y, TVC_Z, V_ECI, W_BI_B
+from bellerophon.errors import InputError
 from bellerophon.flight.output import MARGIN_COLUMNS
 from bellerophon.flight.simulate import FlightResult, fly, run_flight
 from bellerophon.linear.tvc_loop import AXES, closed_loop_stable, linearize, loop_transfer, margins, slice_modes
@@ -23,20 +24,56 @@ MARGIN_COLUMN_NAMES = tuple(c.name for c in MARGIN_COLUMNS)
 when its runs fly with their margins)."""
 
 
+MAX_SLICES = 10_000
+"""Most slices one margin table may plan over a vehicle's burns (about 0.5 s of linearisation each)."""
+
+
+def smallest_spacing(p):
+    """The smallest slice spacing [s] worth planning for the packed vehicle ``p``: one powered
+    autopilot tick (closer slices take the same history row), and at most :data:`MAX_SLICES`
+    over the burns."""
+    return max(p.tick_powered, sum(st.motor.burn_time for st in p.stages) / MAX_SLICES)
+
+
+def open_loop_keys(p, stages=None):
+    """The ``stageN.tvc.gain_scale`` keys that are 0 in the packed vehicle ``p`` (of the stage
+    numbers ``stages``, default all): the nozzle of that stage does not move, so its TVC loop has
+    nothing to break."""
+    return [f"stage{k}.tvc.gain_scale" for k, st in enumerate(p.stages, start=1)
+            if st.tvc.gain_scale == 0 and (stages is None or k in stages)]
+
+
+def refuse_open_loops(vehicle, keys):
+    """Raise the :class:`~bellerophon.errors.InputError` naming the zero gain-scale ``keys`` (if any)."""
+    if keys:
+        raise InputError(vehicle.source, ", ".join(keys), "a TVC gain scale above 0 (with 0 the nozzle does not "
+                                                          "move: no loop to close or break), got 0")
+
+
 def nominal_slices(vehicle, every_s=5.0, at_s=()):
     """The nominal flight's state at slices of its powered flight: every ``every_s`` seconds of
     each burn from its ignition, each ignition, and the times ``at_s``; a list of
-    (t, x, z, phase, stage) ready for :func:`~bellerophon.linear.tvc_loop.linearize` (z = 0: the law is linear in z)."""
+    (t, x, z, phase, stage) ready for :func:`~bellerophon.linear.tvc_loop.linearize` (z = 0: the law is linear in z).
+
+    Raises :class:`~bellerophon.errors.InputError` (naming ``--at-s``) when a time of ``at_s`` lies
+    outside every burn the nominal flies, and (naming the key) when a sliced stage's TVC gain scale
+    is 0, both before any slice is linearised."""
     p = pack(vehicle)
     res = fly(p, history_dt=p.tick_powered)
     h = res.history
     s = res.summary
+    burns = [(k, s[f"burnout_time_stage{k}_s"] - st.motor.burn_time, s[f"burnout_time_stage{k}_s"])
+             for k, st in enumerate(p.stages, start=1) if math.isfinite(s[f"burnout_time_stage{k}_s"])]
+    outside = [t for t in at_s if not any(t_ign <= t < t_bo for _, t_ign, t_bo in burns)]
+    if outside:
+        spans = ", ".join(f"stage {k} {t_ign:.2f} - {t_bo:.2f} s" for k, t_ign, t_bo in burns) or "none"
+        raise InputError(None, "--at-s", f"times inside the nominal's burns ({spans}), got "
+                                         + ", ".join(f"{t:g}" for t in outside))
+    sliced = {k for k, t_ign, t_bo in burns if math.isfinite(every_s) or any(t_ign <= t < t_bo for t in at_s)}
+    refuse_open_loops(vehicle, open_loop_keys(p, sliced))
     out = []
-    for k, stage in enumerate(p.stages, start=1):
-        t_bo = s[f"burnout_time_stage{k}_s"]
-        if not math.isfinite(t_bo):
-            continue
-        t_ign = t_bo - stage.motor.burn_time
+    for k, t_ign, t_bo in burns:
+        stage = p.stages[k - 1]
         times = list(np.arange(t_ign, t_bo - 1e-6, every_s)) + [t for t in at_s if t_ign <= t < t_bo]
         phase = Phase(kind=POWERED, stage=k, t_ignition=t_ign, t_end=t_bo, tick=p.tick_powered,
                       steps_per_tick=p.steps_per_tick, apoapsis_lead=-1.0, log_every=0)

@@ -16,15 +16,20 @@ underdetermined; the trust-region steps keep the solution near the start. A soli
 motor burns all its propellant, so "the least error" is the objective: the propellant left is
 zero whatever the steering. The result is flown again in the 6DOF, and written as a steering
 table plus a copy of the vehicle that uses it (``bellerophon nominal OUT/vehicle``); the 3DOF
-and 6DOF results printed are flown from that written copy.
+and 6DOF results printed are flown from that written copy. The optimiser flies at most
+``max_flights`` 3DOF flights, its finite-difference Jacobians included; a 3DOF result more than
+1 km (0.1 deg) off the target is a miss (:func:`target_miss`). Refused up front: a vehicle that is
+not a launcher, limits and inclinations that make no sense or that the launch site cannot reach,
+duplicate knots, and an output directory that would overwrite or delete a vehicle (:func:`check_out`).
 """
 import math
 import shutil
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import OptimizeResult, least_squares
 
 from bellerophon.errors import InputError
 from bellerophon.flight.simulate import fly, run_flight
@@ -37,6 +42,8 @@ SCALE_INC_DEG = 0.1      # of inclination [deg]
 SCALE_ALPHA_DEG = 1.0    # of an angle-of-attack excess [deg]
 SCALE_QALPHA = 1000.0    # of a q̄·α excess [Pa deg]
 FAILED = 1e3             # residual of a flight that does not give an orbit summary
+MISS_KM = 1.0            # a 3DOF orbit further than this from the target periapsis or apoapsis misses it
+MISS_DEG = 0.1           # and from the target inclination
 
 
 @dataclass(frozen=True)
@@ -71,6 +78,8 @@ class Problem:
                 if not len(hit):
                     raise InputError(None, "--knots-s", f"times of rows of the steering table "
                                      f"({', '.join(f'{v:g}' for v in t)}), got {k:g}")
+                if int(hit[0]) in rows:
+                    raise InputError(None, "--knots-s", f"each steering-table row once, got {k:g} twice")
                 rows.append(int(hit[0]))
         if not rows:
             raise InputError(None, "--knots-s", "at least one steering-table row to optimise")
@@ -115,15 +124,26 @@ def residuals(summary, target, pitch_deg=()):
     return np.array(r)
 
 
-def optimise(problem, target, x0=None, max_flights=400, log=None):
-    """Least squares from ``x0`` (default: the vehicle's own values); returns (x, 3DOF summary,
-    scipy result, number of 3DOF flights flown)."""
-    history = []
+class _FlightLimit(Exception):
+    """The optimiser asked for a flight past its budget."""
+
+
+def optimise(problem, target, x0=None, max_flights=1000, log=None):
+    """Least squares from ``x0`` (default: the vehicle's own values), flying at most
+    ``max_flights`` 3DOF flights, the finite-difference Jacobians' included; returns (x, 3DOF
+    summary, scipy result, number of 3DOF flights flown). Stopped at the limit, x is the best
+    point flown and the result says so (``success`` False)."""
+    history, best, flown = [], {}, {}
 
     def fun(x):
+        if len(history) >= max_flights:
+            raise _FlightLimit
         s = fly(problem.apply(x), dof=3).summary
         r = residuals(s, target, x[:len(problem.rows)])
         history.append(float(np.dot(r, r)))
+        flown[np.asarray(x, dtype=float).tobytes()] = s
+        if not best or history[-1] < best["cost"]:
+            best.update(cost=history[-1], x=np.array(x, dtype=float), summary=s)
         if log is not None and len(history) % 10 == 1:
             log(f"  flight {len(history):4d}: cost {history[-1]:.4g}, periapsis {s['periapsis_alt_km']:.1f} km, "
                 f"apoapsis {s['apoapsis_alt_km']:.1f} km")
@@ -132,10 +152,35 @@ def optimise(problem, target, x0=None, max_flights=400, log=None):
     start = problem.x0() if x0 is None else np.asarray(x0, dtype=float)
     lo, hi = problem.bounds()
     start = np.clip(start, lo, hi)
-    res = least_squares(fun, start, bounds=(lo, hi), method="trf", x_scale=np.r_[np.full(len(problem.rows), 10.0),
-                        np.full(len(problem.lead_stages), 0.1)], diff_step=1e-4, max_nfev=max_flights,
-                        xtol=1e-10, ftol=1e-12, gtol=1e-10)
-    return res.x, fly(problem.apply(res.x), dof=3).summary, res, len(history)
+    try:
+        res = least_squares(fun, start, bounds=(lo, hi), method="trf",
+                            x_scale=np.r_[np.full(len(problem.rows), 10.0), np.full(len(problem.lead_stages), 0.1)],
+                            diff_step=1e-4, max_nfev=max_flights, xtol=1e-10, ftol=1e-12, gtol=1e-10)
+    except _FlightLimit:
+        res = OptimizeResult(x=best["x"], cost=best["cost"] / 2, success=False,
+                             message=f"the limit of {max_flights} 3DOF flights was reached (--max-flights)")
+        return res.x, best["summary"], res, len(history)
+    summary = flown.get(np.asarray(res.x, dtype=float).tobytes()) or fly(problem.apply(res.x), dof=3).summary
+    return res.x, summary, res, len(history)
+
+
+def target_miss(summary, target, tol_km=MISS_KM, tol_deg=MISS_DEG):
+    """One line saying how ``summary`` misses ``target`` (periapsis and apoapsis by more than
+    ``tol_km``, inclination by more than ``tol_deg``, or no orbit), or None when it is on target."""
+    wanted = f"{target.periapsis_alt_km:g} x {target.apoapsis_alt_km:g} km" + (
+        f", i = {target.inclination_deg:g} deg" if target.inclination_deg is not None else "")
+    if summary["status"] != "orbit":
+        return f"missed the target {wanted}: the 3DOF flight ends in {summary['status']}"
+    off = [("periapsis", summary["periapsis_alt_km"] - target.periapsis_alt_km, tol_km, "km"),
+           ("apoapsis", summary["apoapsis_alt_km"] - target.apoapsis_alt_km, tol_km, "km")]
+    if target.inclination_deg is not None:
+        off.append(("inclination", summary["inclination_deg"] - target.inclination_deg, tol_deg, "deg"))
+    bad = [f"{name} off by {d:+.2f} {unit}" for name, d, tol, unit in off if not abs(d) <= tol]
+    if not bad:
+        return None
+    return (f"missed the target {wanted}: the 3DOF orbit is {summary['periapsis_alt_km']:.2f} x "
+            f"{summary['apoapsis_alt_km']:.2f} km, i = {summary['inclination_deg']:.3f} deg ({', '.join(bad)}; "
+            f"tolerance {tol_km:g} km, {tol_deg:g} deg)")
 
 
 def _steering_csv(vehicle, problem, x, target):
@@ -193,22 +238,24 @@ class Steering:
     message: str
     flights_3dof: int
     cost: float
+    miss: str | None            # how the 3DOF result misses the target (:func:`target_miss`), None on target
     elapsed_s: float
     vehicle_dir: object         # OUT/vehicle
     steering_csv: object        # OUT/steering.csv
     result_json: object         # OUT/steer.json
 
 
-def steer(vehicle, target, out, knots_s=None, start_pitch_deg=None, max_flights=400, log=None):
+def steer(vehicle, target, out, knots_s=None, start_pitch_deg=None, max_flights=1000, log=None):
     """Optimise ``vehicle``'s pitch program for ``target`` (:class:`Target`), fly the result in
     3DOF and 6DOF from the written copy, and write OUT/vehicle/, OUT/steering.csv and
     OUT/steer.json into the directory ``out`` (created once the arguments are checked); returns
     a :class:`Steering`."""
-    if not 0 < target.periapsis_alt_km <= target.apoapsis_alt_km < 1e5:
-        raise InputError(None, "--periapsis-km/--apoapsis-km", "0 < periapsis <= apoapsis < 100000 km, got "
-                         f"{target.periapsis_alt_km:g} and {target.apoapsis_alt_km:g}")
+    check_target(vehicle, target)
     if max_flights < 10:
         raise InputError(None, "--max-flights", f"at least 10 flights, got {max_flights}")
+    if start_pitch_deg is not None and not -30.0 <= start_pitch_deg <= 90.0:
+        raise InputError(None, "--start-pitch-deg", f"a pitch in [-30, 90] deg, got {start_pitch_deg:g}")
+    check_out(vehicle, out)
     problem = Problem.of(vehicle, knots_s)
     out = prepare_out_dir(out)
     start = None
@@ -224,18 +271,60 @@ def steer(vehicle, target, out, knots_s=None, start_pitch_deg=None, max_flights=
     written = load_vehicle(vehicle_dir)           # the check flies what was written
     s3, s6 = run_flight(written, dof=3).summary, run_flight(written, dof=6).summary
     elapsed = time.perf_counter() - t0
+    miss = target_miss(s3, target)
     csv_path = out / "steering.csv"
     shutil.copyfile(vehicle_dir / vehicle.get("guidance.steering_table"), csv_path)
     leads = dict(zip(problem.lead_stages, map(float, x[len(problem.rows):])))
     result = {"target": target.__dict__, "knots_s": _row_times(problem), "pitch_deg": list(x[:len(problem.rows)]),
               "ignition_apoapsis_lead_ratio": {str(k): v for k, v in leads.items()},
               "flights_3dof": flights, "cost": float(2 * res.cost),
-              "optimizer_message": res.message, "summary_3dof": s3, "summary_6dof": s6, "elapsed_s": elapsed}
+              "optimizer_message": res.message, "summary_3dof": s3, "summary_6dof": s6, "miss": miss, "elapsed_s": elapsed}
     json_path = write_json(result, out / "steer.json")
     return Steering(knots_s=_row_times(problem), pitch_deg=[float(v) for v in x[:len(problem.rows)]], leads=leads,
                     summary_3dof=s3, summary_6dof=s6, converged=bool(res.success), message=res.message,
-                    flights_3dof=flights, cost=float(2 * res.cost), elapsed_s=elapsed, vehicle_dir=vehicle_dir,
+                    flights_3dof=flights, cost=float(2 * res.cost), miss=miss, elapsed_s=elapsed, vehicle_dir=vehicle_dir,
                     steering_csv=csv_path, result_json=json_path)
+
+
+def check_target(vehicle, target):
+    """InputError unless ``vehicle`` is a launcher and ``target`` an orbit with limits that make sense
+    and an inclination the launch site reaches flying straight (|latitude| to 180 − |latitude|)."""
+    if vehicle.kind != "launcher":
+        raise InputError(vehicle.source, "kind", f"a launcher (steer optimises a launcher's pitch program), "
+                         f"got {vehicle.kind}")
+    if not 0 < target.periapsis_alt_km <= target.apoapsis_alt_km < 1e5:
+        raise InputError(None, "--periapsis-km/--apoapsis-km", "0 < periapsis <= apoapsis < 100000 km, got "
+                         f"{target.periapsis_alt_km:g} and {target.apoapsis_alt_km:g}")
+    if target.inclination_deg is not None:
+        inc, lat = target.inclination_deg, abs(float(vehicle.get("launch.lat_deg")))
+        if not 0.0 <= inc <= 180.0:
+            raise InputError(None, "--inclination-deg", f"an inclination in [0, 180] deg, got {inc:g}")
+        if not lat - 1e-9 <= inc <= 180.0 - lat + 1e-9:
+            raise InputError(None, "--inclination-deg", f"an inclination the launch site at latitude "
+                             f"{vehicle.get('launch.lat_deg'):g} deg reaches, in [{lat:g}, {180.0 - lat:g}] deg, "
+                             f"got {inc:g}")
+    if target.max_alpha_air_deg is not None and not 0.0 <= target.max_alpha_air_deg < math.inf:
+        raise InputError(None, "--max-alpha-air-deg", f"a finite angle of attack >= 0 deg, "
+                         f"got {target.max_alpha_air_deg:g}")
+    if target.max_qbar_alpha_Pa_deg is not None and not 0.0 <= target.max_qbar_alpha_Pa_deg < math.inf:
+        raise InputError(None, "--max-qbar-alpha-Pa-deg", f"a finite qbar x alpha >= 0 Pa deg, "
+                         f"got {target.max_qbar_alpha_Pa_deg:g}")
+
+
+def check_out(vehicle, out):
+    """InputError unless writing OUT/steering.csv, OUT/steer.json and replacing OUT/vehicle/ leaves
+    every vehicle, the input first, untouched: OUT may not hold a vehicle file, lie inside the input
+    vehicle's directory, or have the input vehicle at or inside OUT/vehicle."""
+    src, dst = vehicle.source.parent.resolve(), Path(out).resolve()
+    if dst == src or src in dst.parents:
+        raise InputError(out, "--out", f"a directory outside the input vehicle's directory {src} "
+                         "(steer never writes into its own input)")
+    if src.is_relative_to((dst / "vehicle").resolve()):
+        raise InputError(out, "--out", f"a directory whose vehicle/ is not the input vehicle {src} "
+                         "(steer replaces OUT/vehicle/ with the steered copy)")
+    if (dst / "vehicle.toml").exists() or (dst / vehicle.source.name).exists():
+        raise InputError(out, "--out", "a directory that holds no vehicle file (it has a vehicle.toml, "
+                         "whose steering.csv steer would overwrite)")
 
 
 def _row_times(problem):

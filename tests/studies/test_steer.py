@@ -73,3 +73,97 @@ def test_bad_input_is_one_line(tmp_path, capsys, args):
     assert main(["steer", *args, "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "error" in err
+
+
+@pytest.mark.parametrize("args", [["trajectories/rcam"],                      # an aircraft has no pitch program
+                                  ["--knots-s", "abc"], ["--knots-s", "20,nan"], ["--start-pitch-deg", "nan"],
+                                  ["--start-pitch-deg", "120"]])
+def test_what_steer_cannot_fly_is_one_line_naming_the_flag(tmp_path, capsys, args):
+    assert main(["steer", "--periapsis-km", "650", "--apoapsis-km", "900", *args, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("bellerophon: error:")
+    assert ("kind" if args[0].startswith("trajectories") else args[0]) in err
+    assert not (tmp_path / "steer.json").exists()
+
+
+@pytest.mark.parametrize("inclination, says", [("200", "[0, 180]"), ("-1", "[0, 180]"), ("nan", "[0, 180]"),
+                                               ("5", "[28.5, 151.5]"), ("152", "[28.5, 151.5]")])
+def test_an_inclination_outside_0_180_or_the_launch_sites_reach_is_refused(tmp_path, capsys, inclination, says):
+    assert main(["steer", "--periapsis-km", "650", "--apoapsis-km", "900", "--inclination-deg", inclination,
+                 "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--inclination-deg" in err and says in err
+
+
+@pytest.mark.parametrize("args", [["--knots-s", "20,61.46,20"], ["--max-alpha-air-deg", "-1"],
+                                  ["--max-alpha-air-deg", "nan"], ["--max-qbar-alpha-Pa-deg", "nan"],
+                                  ["--max-qbar-alpha-Pa-deg", "inf"], ["--max-qbar-alpha-Pa-deg", "-5"]])
+def test_duplicate_knots_and_limits_that_make_no_sense_are_refused(tmp_path, capsys, args):
+    assert main(["steer", "--periapsis-km", "650", "--apoapsis-km", "900", *args, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and args[0] in err
+
+
+@pytest.fixture(scope="module")
+def unreachable(tmp_path_factory):
+    """A target B1 cannot reach, with a small flight budget."""
+    out = tmp_path_factory.mktemp("unreachable")
+    import contextlib
+    import io
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        status = main(["steer", "--periapsis-km", "5000", "--apoapsis-km", "6000", "--max-flights", "30",
+                       "--out", str(out)])
+    return status, stdout.getvalue(), stderr.getvalue(), json.loads((out / "steer.json").read_text())
+
+
+def test_max_flights_counts_every_optimiser_flight_the_jacobians_included(unreachable):
+    _, stdout, _, result = unreachable
+    assert result["flights_3dof"] == 30
+    assert stdout.startswith("stopped: the limit of 30 3DOF flights was reached (--max-flights) (30 3DOF flights")
+
+
+def test_a_missed_target_exits_1_with_the_miss_in_one_line(unreachable):
+    status, _, stderr, result = unreachable
+    assert status == 1
+    miss = [line for line in stderr.splitlines() if "missed the target" in line]
+    assert len(miss) == 1 and "5000 x 6000 km" in miss[0] and "periapsis off by" in miss[0]
+    assert result["miss"] == miss[0].split(": ", 1)[1]
+
+
+def test_target_miss_holds_the_tolerance():
+    from bellerophon.studies.steer import target_miss
+    t = Target(650.0, 900.0, inclination_deg=30.0)
+    s = {"status": "orbit", "periapsis_alt_km": 650.9, "apoapsis_alt_km": 899.2, "inclination_deg": 30.05}
+    assert target_miss(s, t) is None
+    assert "apoapsis off by +289.70 km" in target_miss(dict(s, apoapsis_alt_km=1189.7), t)
+    assert "inclination off by" in target_miss(dict(s, inclination_deg=30.5), t)
+    assert "impact" in target_miss(dict(s, status="impact"), t)
+
+
+def _copy_b1(where):
+    import shutil
+    from pathlib import Path
+    return Path(shutil.copytree(Path(__file__).parents[2] / "trajectories" / "b1", where))
+
+
+def test_out_never_overwrites_a_vehicle_directory(tmp_path, capsys):
+    b1 = _copy_b1(tmp_path / "b1")
+    shipped = (b1 / "steering.csv").read_bytes()
+    other = _copy_b1(tmp_path / "other")
+    for out in (b1, other):
+        assert main(["steer", str(b1), "--periapsis-km", "650", "--apoapsis-km", "900", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and str(out) in err and "--out" in err
+        assert (out / "steering.csv").read_bytes() == shipped and not (out / "vehicle").exists()
+        assert not (out / "steer.json").exists()
+
+
+def test_out_never_deletes_the_input_vehicle(tmp_path, capsys):
+    src = _copy_b1(tmp_path / "steer" / "vehicle")
+    before = sorted(p.name for p in src.iterdir())
+    assert main(["steer", str(src), "--periapsis-km", "650", "--apoapsis-km", "900",
+                 "--out", str(tmp_path / "steer")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "vehicle/" in err
+    assert sorted(p.name for p in src.iterdir()) == before
