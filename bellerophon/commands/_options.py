@@ -1,4 +1,6 @@
 """Arguments that several commands share, spelled, explained and checked the same way everywhere."""
+import math
+
 from bellerophon.errors import InputError
 
 
@@ -28,3 +30,10 @@ def dof(text):
     if value not in ("3", "6"):
         raise InputError(None, "--dof", f"3 (point mass) or 6 (rigid body), got {text!r}")
     return int(value)
+
+
+def check_times(at_s, flag="--at-s"):
+    """InputError unless every time of ``at_s`` is a finite number of seconds, at least 0."""
+    for t in at_s:
+        if not (math.isfinite(t) and t >= 0):
+            raise InputError(None, flag, f"a time of the nominal's burns, at least 0 s, got {t!r}")

@@ -1,7 +1,7 @@
 """``bellerophon margins``: the TVC-loop gain, phase and delay margins at slices of a launcher's
 nominal ascent: margins.csv / margins.parquet / margins.json, the margins against time, and Bode
 and Nichols plots at the slices of the smallest phase margin (and at each ``--at-s``)."""
-from bellerophon.commands._options import add_out, add_set, add_vehicle_dir
+from bellerophon.commands._options import add_out, add_set, add_vehicle_dir, check_times
 
 HELP = "TVC-loop gain, phase and delay margins along a launcher's nominal ascent"
 
@@ -26,9 +26,7 @@ def run(args):
     from bellerophon.errors import InputError
     from bellerophon.figures.common import save
     from bellerophon.figures.loops import bode_figure, margins_figure, nichols_figure
-    from bellerophon.linear.slices import (MAX_SLICES, margin_table, open_loop_keys, refuse_open_loops,
-                                           requirement_checks, smallest_spacing)
-    from bellerophon.params import pack
+    from bellerophon.linear.slices import margin_table, packed_for_slicing, requirement_checks
     from bellerophon.rundir import command_output
     from bellerophon.tables import write_frame, write_json
     from bellerophon.vehicle import load_vehicle
@@ -38,16 +36,8 @@ def run(args):
         raise InputError(vehicle.source, "kind", "a launcher: the TVC loop is a launcher's (an aircraft: bellerophon modes)")
     if not (math.isfinite(args.every_s) and args.every_s > 0):
         raise InputError(None, "--every-s", f"a positive number of seconds, got {args.every_s!r}")
-    for t in args.at_s:
-        if not (math.isfinite(t) and t >= 0):
-            raise InputError(None, "--at-s", f"a time of the nominal's burns, at least 0 s, got {t!r}")
-    p = pack(vehicle)
-    refuse_open_loops(vehicle, open_loop_keys(p))
-    if args.every_s < smallest_spacing(p):
-        raise InputError(None, "--every-s", f"at least {smallest_spacing(p):.6g} s for this vehicle (one autopilot "
-                                            f"tick, {p.tick_powered:g} s, and at most {MAX_SLICES} slices over its "
-                                            f"{sum(st.motor.burn_time for st in p.stages):.2f} s of burns), "
-                                            f"got {args.every_s!r}")
+    check_times(args.at_s)
+    packed_for_slicing(vehicle, args.every_s)          # refused before --out is touched
     requirement = vehicle.data.get("margins", {})
     with command_output(args.out, "margins") as stage:
         table, loops = margin_table(vehicle, args.every_s, tuple(args.at_s))

@@ -7,7 +7,7 @@ with its eigenvector, and the identification when asked) and ``pole_map.png``.
 """
 import math
 
-from bellerophon.commands._options import add_out, add_set, add_vehicle_dir
+from bellerophon.commands._options import add_out, add_set, add_vehicle_dir, check_times
 from bellerophon.errors import InputError
 
 HELP = ("linear modes of an aircraft about its trim (short period, phugoid, Dutch roll, roll, spiral) and their "
@@ -70,9 +70,7 @@ def _refuse_what_does_not_apply(kind, args):
     if kind == "aircraft" and alone:
         raise InputError(None, alone[0], f"--identify-column COLUMN with it (the history column to identify), "
                                          f"got {alone[0]} alone")
-    for t in args.at_s:
-        if not (math.isfinite(t) and t >= 0):
-            raise InputError(None, "--at-s", f"a time of the nominal's burns, at least 0 s, got {t!r}")
+    check_times(args.at_s)
 
 
 def _window(text):
@@ -201,14 +199,13 @@ def _launcher(vehicle, args):
 
     import pandas as pd
 
-    from bellerophon.linear.slices import launcher_modes, open_loop_keys, refuse_open_loops
-    from bellerophon.params import pack
+    from bellerophon.linear.slices import launcher_modes, packed_for_slicing
     from bellerophon.rundir import command_output
     from bellerophon.tables import atomic_write, write_json
 
     if not args.at_s:
         raise InputError(None, "--at-s", "one or more times of the launcher's burns [s], e.g. --at-s 20 --at-s 70")
-    refuse_open_loops(vehicle, open_loop_keys(pack(vehicle)))      # the nominal would not be controlled either
+    packed_for_slicing(vehicle, math.inf)              # refused before --out is touched
     with command_output(args.out, "modes") as stage:
         rows = launcher_modes(vehicle, args.at_s)
         if not rows:

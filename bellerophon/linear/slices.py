@@ -35,19 +35,27 @@ def smallest_spacing(p):
     return max(p.tick_powered, sum(st.motor.burn_time for st in p.stages) / MAX_SLICES)
 
 
-def open_loop_keys(p, stages=None):
-    """The ``stageN.tvc.gain_scale`` keys that are 0 in the packed vehicle ``p`` (of the stage
-    numbers ``stages``, default all): the nozzle of that stage does not move, so its TVC loop has
-    nothing to break."""
-    return [f"stage{k}.tvc.gain_scale" for k, st in enumerate(p.stages, start=1)
-            if st.tvc.gain_scale == 0 and (stages is None or k in stages)]
-
-
-def refuse_open_loops(vehicle, keys):
-    """Raise the :class:`~bellerophon.errors.InputError` naming the zero gain-scale ``keys`` (if any)."""
+def refuse_open_loops(vehicle, p):
+    """InputError naming every ``stageN.tvc.gain_scale`` that is 0 in the packed vehicle ``p``: that
+    stage's nozzle does not move, so its TVC loop has nothing to close or break."""
+    keys = [f"stage{k}.tvc.gain_scale" for k, st in enumerate(p.stages, start=1) if st.tvc.gain_scale == 0]
     if keys:
         raise InputError(vehicle.source, ", ".join(keys), "a TVC gain scale above 0 (with 0 the nozzle does not "
                                                           "move: no loop to close or break), got 0")
+
+
+def packed_for_slicing(vehicle, every_s):
+    """The packed ``vehicle``, once it is sliceable every ``every_s`` seconds: InputError when a
+    stage's TVC gain scale is 0 (:func:`refuse_open_loops`) or ``every_s`` is below
+    :func:`smallest_spacing` (naming ``--every-s``). Nothing is flown."""
+    p = pack(vehicle)
+    refuse_open_loops(vehicle, p)
+    if every_s < smallest_spacing(p):
+        raise InputError(None, "--every-s", f"at least {smallest_spacing(p):.6g} s for this vehicle (one autopilot "
+                                            f"tick, {p.tick_powered:g} s, and at most {MAX_SLICES} slices over its "
+                                            f"{sum(st.motor.burn_time for st in p.stages):.2f} s of burns), "
+                                            f"got {every_s!r}")
+    return p
 
 
 def nominal_slices(vehicle, every_s=5.0, at_s=()):
@@ -55,10 +63,10 @@ def nominal_slices(vehicle, every_s=5.0, at_s=()):
     each burn from its ignition, each ignition, and the times ``at_s``; a list of
     (t, x, z, phase, stage) ready for :func:`~bellerophon.linear.tvc_loop.linearize` (z = 0: the law is linear in z).
 
-    Raises :class:`~bellerophon.errors.InputError` (naming ``--at-s``) when a time of ``at_s`` lies
-    outside every burn the nominal flies, and (naming the key) when a sliced stage's TVC gain scale
-    is 0, both before any slice is linearised."""
-    p = pack(vehicle)
+    Raises :class:`~bellerophon.errors.InputError` before the nominal is flown as
+    :func:`packed_for_slicing` does, and before any slice is linearised when a time of ``at_s`` lies outside
+    every burn the nominal flies (naming ``--at-s``)."""
+    p = packed_for_slicing(vehicle, every_s)
     res = fly(p, history_dt=p.tick_powered)
     h = res.history
     s = res.summary
@@ -69,8 +77,6 @@ def nominal_slices(vehicle, every_s=5.0, at_s=()):
         spans = ", ".join(f"stage {k} {t_ign:.2f} - {t_bo:.2f} s" for k, t_ign, t_bo in burns) or "none"
         raise InputError(None, "--at-s", f"times inside the nominal's burns ({spans}), got "
                                          + ", ".join(f"{t:g}" for t in outside))
-    sliced = {k for k, t_ign, t_bo in burns if math.isfinite(every_s) or any(t_ign <= t < t_bo for t in at_s)}
-    refuse_open_loops(vehicle, open_loop_keys(p, sliced))
     out = []
     for k, t_ign, t_bo in burns:
         stage = p.stages[k - 1]
